@@ -1,0 +1,61 @@
+#include "arguments.hpp"
+
+#include <charconv>
+#include <cmath>
+
+#include "commands.hpp"
+
+namespace facsimile::app {
+namespace {
+
+std::string trim(const std::string& text) {
+    auto first = text.find_first_not_of(" \t");
+    if (first == std::string::npos) return {};
+    auto last = text.find_last_not_of(" \t");
+    return text.substr(first, last - first + 1);
+}
+
+}  // namespace
+
+ImageSize parseImageSize(const std::string& text) {
+    auto x = text.find_first_of("xX");
+    ImageSize size;
+    if (x == std::string::npos) throw CommandError("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 1024x768");
+    auto parse = [&](const std::string& part, int& out) {
+        auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), out);
+        if (error != std::errc() || end != part.data() + part.size()) {
+            throw CommandError("--size '" + text + "': '" + part + "' is not a whole number");
+        }
+        if (out < 16 || out > 8192) throw CommandError("--size '" + text + "': each side must be 16..8192 pixels");
+    };
+    parse(text.substr(0, x), size.width);
+    parse(text.substr(x + 1), size.height);
+    return size;
+}
+
+std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& text) {
+    std::vector<std::pair<std::string, float>> out;
+    std::size_t start = 0;
+    while (start <= text.size()) {
+        std::size_t comma = text.find(',', start);
+        std::string item = trim(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+        start = comma == std::string::npos ? text.size() + 1 : comma + 1;
+        if (item.empty()) continue;
+        auto equals = item.find('=');
+        if (equals == std::string::npos) {
+            throw CommandError("--muscles: '" + item + "' should be NAME=VALUE, e.g. Jaw=0.4");
+        }
+        std::string name = trim(item.substr(0, equals));
+        std::string value_text = trim(item.substr(equals + 1));
+        float value = 0;
+        auto [end, error] = std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
+        if (name.empty() || error != std::errc() || end != value_text.data() + value_text.size() ||
+            !std::isfinite(value)) {
+            throw CommandError("--muscles: '" + item + "': '" + value_text + "' is not a number");
+        }
+        out.emplace_back(name, value);
+    }
+    return out;
+}
+
+}  // namespace facsimile::app

@@ -1,0 +1,25 @@
+# Engine core: no OpenGL, no ImGui, no GLFW. Each folder is its own library so that a wrong
+# include fails to link. `facsimile_layer(name folder deps...)` builds one folder.
+function(facsimile_layer name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(sources)
+    add_library(${name} STATIC ${sources})
+    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${name} PUBLIC ${ARGN})
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${name} INTERFACE ${ARGN})
+  endif()
+endfunction()
+
+facsimile_layer(facsimile_face face glm::glm nlohmann_json::nlohmann_json)
+target_compile_definitions(facsimile_face PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${FACSIMILE_DATA_DIR}")
+facsimile_layer(facsimile_facs facs facsimile_face)
+facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads)
+
+add_library(facsimile_core INTERFACE)
+target_link_libraries(facsimile_core INTERFACE facsimile_face facsimile_facs facsimile_stream)
+
+# Render layer: OpenGL 3.3 core through libepoxy; EGL for rendering with no display at all.
+facsimile_layer(facsimile_render render facsimile_face PkgConfig::EPOXY PkgConfig::STB)

@@ -1,0 +1,360 @@
+#include "face/rig.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "face/mesh.hpp"
+
+namespace facsimile::face {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kSupportedVersion = 1;
+
+// Reads fields of one JSON object, naming `origin` and the path of the field in every error.
+class FieldReader {
+public:
+    FieldReader(const json& object, std::string origin, std::string path)
+        : object_(object), origin_(std::move(origin)), path_(std::move(path)) {
+        if (!object_.is_object()) fail("", "must be an object");
+    }
+
+    [[noreturn]] void fail(const std::string& field, const std::string& why) const {
+        std::string where = path_;
+        if (!field.empty()) where += (where.empty() ? "" : ".") + field;
+        throw RigError(origin_ + ": " + where + ": " + why);
+    }
+
+    bool has(const std::string& field) const { return object_.contains(field); }
+
+    const json& get(const std::string& field) const {
+        auto it = object_.find(field);
+        if (it == object_.end()) fail(field, "is missing");
+        return *it;
+    }
+
+    float number(const std::string& field) const {
+        const json& value = get(field);
+        if (!value.is_number()) fail(field, "must be a number");
+        double d = value.get<double>();
+        if (!std::isfinite(d)) fail(field, "must be finite");
+        return static_cast<float>(d);
+    }
+
+    float positive(const std::string& field) const {
+        float value = number(field);
+        if (value <= 0) fail(field, "must be greater than 0");
+        return value;
+    }
+
+    float numberOr(const std::string& field, float fallback) const {
+        return has(field) ? number(field) : fallback;
+    }
+
+    std::string text(const std::string& field) const {
+        const json& value = get(field);
+        if (!value.is_string()) fail(field, "must be a string");
+        return value.get<std::string>();
+    }
+
+    std::string textOr(const std::string& field, const std::string& fallback) const {
+        return has(field) ? text(field) : fallback;
+    }
+
+    glm::vec3 vec3(const std::string& field) const {
+        const json& value = get(field);
+        if (!value.is_array() || value.size() != 3) fail(field, "must be an array of 3 numbers");
+        glm::vec3 v{};
+        for (int i = 0; i < 3; ++i) {
+            if (!value[i].is_number()) fail(field, "must be an array of 3 numbers");
+            v[i] = value[i].get<float>();
+            if (!std::isfinite(v[i])) fail(field, "must be finite");
+        }
+        return v;
+    }
+
+    glm::vec3 direction(const std::string& field) const {
+        glm::vec3 v = vec3(field);
+        float len = glm::length(v);
+        if (len < 1e-6f) fail(field, "must not be the zero vector");
+        return v / len;
+    }
+
+    std::vector<int> indices(const std::string& field) const {
+        std::vector<int> out;
+        if (!has(field)) return out;
+        const json& value = get(field);
+        if (!value.is_array()) fail(field, "must be an array of vertex indices");
+        for (const auto& item : value) {
+            if (!item.is_number_integer() || item.get<long>() < 0) {
+                fail(field, "must be an array of vertex indices (whole numbers >= 0)");
+            }
+            out.push_back(item.get<int>());
+        }
+        return out;
+    }
+
+    const std::string& path() const { return path_; }
+    const std::string& origin() const { return origin_; }
+
+private:
+    const json& object_;
+    std::string origin_;
+    std::string path_;
+};
+
+ChannelKind parseKind(const FieldReader& reader) {
+    std::string kind = reader.text("kind");
+    if (kind == "linear") return ChannelKind::Linear;
+    if (kind == "sphincter") return ChannelKind::Sphincter;
+    if (kind == "sheet") return ChannelKind::Sheet;
+    if (kind == "jaw") return ChannelKind::Jaw;
+    reader.fail("kind", "'" + kind + "' is not one of linear, sphincter, sheet, jaw");
+}
+
+void readFalloff(const FieldReader& r, float& start, float& end) {
+    start = r.positive("fall_start");
+    end = r.positive("fall_end");
+    if (end <= start) r.fail("fall_end", "must be greater than fall_start");
+}
+
+Channel parseChannel(const json& object, const std::string& origin, std::size_t index) {
+    std::string path = "channels[" + std::to_string(index) + "]";
+    FieldReader r(object, origin, path);
+    Channel c;
+    c.name = r.text("name");
+    if (c.name.empty()) r.fail("name", "must not be empty");
+    FieldReader named(object, origin, "channels." + c.name);
+    c.kind = parseKind(named);
+    c.description = named.textOr("description", "");
+    const json& range = named.get("range");
+    if (!range.is_array() || range.size() != 2 || !range[0].is_number() || !range[1].is_number()) {
+        named.fail("range", "must be [min, max]");
+    }
+    c.min_value = range[0].get<float>();
+    c.max_value = range[1].get<float>();
+    if (!(c.min_value < c.max_value)) named.fail("range", "min must be less than max");
+    if (c.min_value > 0 || c.max_value < 0) named.fail("range", "must contain 0 (the rest pose)");
+    if (named.has("parts")) {
+        const json& parts = named.get("parts");
+        if (!parts.is_array() || parts.empty()) named.fail("parts", "must be a non-empty array of part names");
+        c.parts.clear();
+        for (const auto& p : parts) {
+            if (!p.is_string()) named.fail("parts", "must be a non-empty array of part names");
+            c.parts.push_back(p.get<std::string>());
+        }
+    }
+    std::string mask = named.textOr("mask", "none");
+    if (mask == "upper") {
+        c.mask = MouthMask::Upper;
+    } else if (mask == "lower") {
+        c.mask = MouthMask::Lower;
+    } else if (mask != "none") {
+        named.fail("mask", "'" + mask + "' is not one of none, upper, lower");
+    }
+
+    switch (c.kind) {
+        case ChannelKind::Linear: {
+            auto& m = c.linear;
+            m.head = named.vec3("head");
+            m.tail = named.vec3("tail");
+            if (glm::length(m.head - m.tail) < 1e-4f) named.fail("head", "must differ from tail");
+            readFalloff(named, m.fall_start, m.fall_end);
+            m.zone_degrees = named.positive("zone_degrees");
+            if (m.zone_degrees >= 90) named.fail("zone_degrees", "must be less than 90");
+            m.strength = named.positive("strength");
+            break;
+        }
+        case ChannelKind::Sphincter: {
+            auto& m = c.sphincter;
+            std::string mode = named.text("mode");
+            if (mode == "mouth") {
+                m.mode = SphincterMuscle::Mode::Mouth;
+            } else if (mode == "eye") {
+                m.mode = SphincterMuscle::Mode::Eye;
+            } else {
+                named.fail("mode", "'" + mode + "' is not one of mouth, eye");
+            }
+            m.centre = named.vec3("centre");
+            m.major_axis = named.direction("major_axis");
+            m.normal = named.direction("normal");
+            // Keep the frame orthonormal even when the file's axes are a little off.
+            m.normal = glm::normalize(m.normal - glm::dot(m.normal, m.major_axis) * m.major_axis);
+            m.semi_major = named.positive("semi_major");
+            m.semi_minor = named.positive("semi_minor");
+            m.depth = named.positive("depth");
+            if (m.mode == SphincterMuscle::Mode::Mouth) {
+                m.strength = named.positive("strength");
+                if (m.strength * c.max_value > 1.0f) {
+                    named.fail("strength", "times the range maximum must not exceed 1 (vertices would "
+                                           "cross the centre)");
+                }
+                m.push = named.numberOr("push", 0.0f);
+            } else {
+                m.upper_reach = named.number("upper_reach");
+                m.lower_reach = named.number("lower_reach");
+            }
+            break;
+        }
+        case ChannelKind::Sheet: {
+            auto& m = c.sheet;
+            m.origin = named.vec3("origin");
+            m.edge = named.vec3("edge");
+            if (glm::length(m.edge - m.origin) < 1e-4f) named.fail("edge", "must differ from origin");
+            m.pull = named.direction("pull");
+            readFalloff(named, m.fall_start, m.fall_end);
+            m.depth = named.positive("depth");
+            m.strength = named.positive("strength");
+            break;
+        }
+        case ChannelKind::Jaw: {
+            auto& m = c.jaw;
+            m.pivot = named.vec3("pivot");
+            m.axis = named.direction("axis");
+            m.max_degrees = named.positive("max_degrees");
+            m.lip_corner_x = named.positive("lip_corner_x");
+            m.lip_ramp = named.positive("lip_ramp");
+            m.cheek_ramp = named.positive("cheek_ramp");
+            m.fade_start_x = named.positive("fade_start_x");
+            m.fade_end_x = named.positive("fade_end_x");
+            if (m.fade_end_x <= m.fade_start_x) named.fail("fade_end_x", "must be greater than fade_start_x");
+            const json& line = named.get("mouth_line");
+            if (!line.is_array() || line.size() < 2) {
+                named.fail("mouth_line", "must be an array of at least 2 [x, y] points");
+            }
+            for (const auto& point : line) {
+                if (!point.is_array() || point.size() != 2 || !point[0].is_number() ||
+                    !point[1].is_number()) {
+                    named.fail("mouth_line", "must be an array of at least 2 [x, y] points");
+                }
+                float x = point[0].get<float>();
+                if (!m.mouth_line_x.empty() && x <= m.mouth_line_x.back()) {
+                    named.fail("mouth_line", "x must increase from point to point");
+                }
+                m.mouth_line_x.push_back(x);
+                m.mouth_line_y.push_back(point[1].get<float>());
+            }
+            m.follow_vertices = named.indices("follow_vertices");
+            m.anchor_vertices = named.indices("anchor_vertices");
+            if (named.has("part_weights")) {
+                const json& weights = named.get("part_weights");
+                if (!weights.is_object()) named.fail("part_weights", "must map part names to weights");
+                for (auto it = weights.begin(); it != weights.end(); ++it) {
+                    if (!it.value().is_number()) named.fail("part_weights." + it.key(), "must be a number");
+                    float w = it.value().get<float>();
+                    if (!(w >= 0 && w <= 1)) named.fail("part_weights." + it.key(), "must be within 0..1");
+                    m.part_weights[it.key()] = w;
+                }
+            }
+            break;
+        }
+    }
+    return c;
+}
+
+}  // namespace
+
+std::string_view kindName(ChannelKind kind) {
+    switch (kind) {
+        case ChannelKind::Linear: return "linear";
+        case ChannelKind::Sphincter: return "sphincter";
+        case ChannelKind::Sheet: return "sheet";
+        case ChannelKind::Jaw: return "jaw";
+    }
+    return "unknown";
+}
+
+Rig Rig::load(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw RigError(path.string() + ": cannot open the rig file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return parse(text.str(), path.string());
+}
+
+Rig Rig::parse(std::string_view json_text, const std::string& origin) {
+    json document;
+    try {
+        document = json::parse(json_text);
+    } catch (const json::parse_error& e) {
+        throw RigError(origin + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+    }
+    FieldReader top(document, origin, "");
+    if (top.text("format") != "facsimile.rig") top.fail("format", "must be \"facsimile.rig\"");
+    const json& version = top.get("version");
+    if (!version.is_number_integer()) top.fail("version", "must be a whole number");
+    if (version.get<int>() > kSupportedVersion) {
+        top.fail("version", std::to_string(version.get<int>()) +
+                                " was written by a newer facsimile (this one reads up to " +
+                                std::to_string(kSupportedVersion) + ")");
+    }
+    const json& channels = top.get("channels");
+    if (!channels.is_array() || channels.empty()) top.fail("channels", "must be a non-empty array");
+    Rig rig;
+    rig.mesh_file_ = top.textOr("mesh", "face.obj");
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+        Channel channel = parseChannel(channels[i], origin, i);
+        if (!names.insert(channel.name).second) {
+            throw RigError(origin + ": channels." + channel.name + ": the name is used twice");
+        }
+        rig.channels_.push_back(std::move(channel));
+    }
+    if (top.has("landmarks")) {
+        const json& landmarks = top.get("landmarks");
+        if (!landmarks.is_object()) top.fail("landmarks", "must map names to vertex indices");
+        for (auto it = landmarks.begin(); it != landmarks.end(); ++it) {
+            if (!it.value().is_number_integer() || it.value().get<long>() < 0) {
+                top.fail("landmarks." + it.key(), "must be a vertex index (a whole number >= 0)");
+            }
+            rig.landmarks_[it.key()] = it.value().get<int>();
+        }
+    }
+    return rig;
+}
+
+std::optional<std::size_t> Rig::channelIndex(std::string_view name) const {
+    for (std::size_t i = 0; i < channels_.size(); ++i) {
+        if (channels_[i].name == name) return i;
+    }
+    return std::nullopt;
+}
+
+int Rig::landmark(std::string_view name) const {
+    auto it = landmarks_.find(std::string(name));
+    if (it == landmarks_.end()) throw std::out_of_range("the rig has no landmark '" + std::string(name) + "'");
+    return it->second;
+}
+
+void Rig::validateAgainst(const Mesh& mesh) const {
+    auto check = [&](int vertex, const std::string& where) {
+        if (vertex < 0 || static_cast<std::size_t>(vertex) >= mesh.vertexCount()) {
+            throw RigError(where + ": vertex " + std::to_string(vertex) + " is outside the mesh (" +
+                           std::to_string(mesh.vertexCount()) + " vertices)");
+        }
+    };
+    for (const auto& [name, vertex] : landmarks_) check(vertex, "landmarks." + name);
+    for (const auto& c : channels_) {
+        for (const auto& part : c.parts) {
+            if (!mesh.partIndex(part)) {
+                throw RigError("channels." + c.name + ".parts: the mesh has no part '" + part + "'");
+            }
+        }
+        for (int v : c.jaw.follow_vertices) check(v, "channels." + c.name + ".follow_vertices");
+        for (int v : c.jaw.anchor_vertices) check(v, "channels." + c.name + ".anchor_vertices");
+        for (const auto& [part, weight] : c.jaw.part_weights) {
+            (void)weight;
+            if (!mesh.partIndex(part)) {
+                throw RigError("channels." + c.name + ".part_weights: the mesh has no part '" + part + "'");
+            }
+        }
+    }
+}
+
+}  // namespace facsimile::face

@@ -1,0 +1,33 @@
+#pragma once
+// An orbit camera around the face: pure maths, no OpenGL.
+
+#include <optional>
+#include <string_view>
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec3.hpp>
+
+namespace facsimile::render {
+
+enum class ViewPreset { Front, ThreeQuarter, Left, Right };
+
+/// Parses "front", "three-quarter", "left" or "right" (the subject's left and right).
+std::optional<ViewPreset> parseViewPreset(std::string_view name);
+
+struct OrbitCamera {
+    glm::vec3 target{0.0f, -0.6f, 2.0f};  ///< the middle of the face, cm
+    float yaw_degrees = 0.0f;             ///< 0 looks at the face; +90 from the subject's left
+    float pitch_degrees = 0.0f;           ///< + looks from above
+    float distance = 44.0f;               ///< cm from the target
+    float fov_degrees = 30.0f;
+
+    static OrbitCamera preset(ViewPreset view);
+    void orbit(float d_yaw, float d_pitch);
+    void zoom(float factor);  ///< distance *= factor, clamped to a useful range
+
+    glm::vec3 eye() const;
+    glm::mat4 view() const;
+    glm::mat4 projection(float aspect) const;
+};
+
+}  // namespace facsimile::render

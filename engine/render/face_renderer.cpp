@@ -1,0 +1,405 @@
+#include "render/face_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <epoxy/gl.h>
+#include <glm/geometric.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "render/image_io.hpp"
+
+namespace facsimile::render {
+namespace {
+
+constexpr const char* kFaceVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_colour;
+layout(location = 3) in vec2 a_uv;
+layout(location = 4) in float a_heat;
+uniform mat4 u_view;
+uniform mat4 u_projection;
+out vec3 v_position;
+out vec3 v_normal;
+out vec3 v_colour;
+out vec2 v_uv;
+out float v_heat;
+void main() {
+    vec4 view_position = u_view * vec4(a_position, 1.0);
+    v_position = view_position.xyz;
+    v_normal = mat3(u_view) * a_normal;
+    v_colour = a_colour;
+    v_uv = a_uv;
+    v_heat = a_heat;
+    gl_Position = u_projection * view_position;
+}
+)";
+
+// Skin: wrapped diffuse (a cheap stand-in for light scattering under the skin), a soft
+// specular, a cool rim light; linear lighting with gamma at the end.
+constexpr const char* kFaceFragment = R"(#version 330 core
+in vec3 v_position;
+in vec3 v_normal;
+in vec3 v_colour;
+in vec2 v_uv;
+in float v_heat;
+uniform sampler2D u_skin;
+uniform int u_heat_map;
+uniform int u_flat_colour;
+uniform vec3 u_colour;
+out vec4 frag_colour;
+vec3 heatRamp(float t) {
+    return clamp(vec3(1.6 * t, 1.6 * t * (1.0 - t) * 2.0, 1.0 - 1.8 * t), 0.0, 1.0);
+}
+void main() {
+    if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
+    vec3 albedo = v_uv.x >= 0.0 ? texture(u_skin, v_uv).rgb : v_colour;
+    albedo = pow(albedo, vec3(2.2));
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) n = -n;
+    vec3 view_dir = normalize(-v_position);
+    vec3 key_dir = normalize(vec3(0.45, 0.55, 0.70));
+    vec3 fill_dir = normalize(vec3(-0.6, 0.1, 0.5));
+    vec3 rim_dir = normalize(vec3(0.0, 0.3, -1.0));
+    float wrap = 0.35;
+    float key = max((dot(n, key_dir) + wrap) / (1.0 + wrap), 0.0);
+    float fill = max(dot(n, fill_dir), 0.0);
+    float rim = pow(1.0 - max(dot(n, view_dir), 0.0), 3.0) * max(dot(n, rim_dir) + 0.6, 0.0);
+    vec3 half_dir = normalize(key_dir + view_dir);
+    float specular = pow(max(dot(n, half_dir), 0.0), 40.0) * 0.12;
+    vec3 light = vec3(1.0, 0.96, 0.90) * key * 1.05 + vec3(0.55, 0.62, 0.75) * fill * 0.35 +
+                 vec3(0.25, 0.22, 0.22);
+    vec3 colour = albedo * light + vec3(specular) + vec3(0.35, 0.45, 0.6) * rim * 0.25;
+    if (!gl_FrontFacing) colour *= 0.45;
+    if (u_heat_map == 1 && v_heat > 0.001) colour = mix(colour, pow(heatRamp(v_heat), vec3(2.2)), 0.75 * sqrt(v_heat));
+    frag_colour = vec4(pow(colour, vec3(1.0 / 2.2)), 1.0);
+}
+)";
+
+constexpr const char* kLineVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_colour;
+uniform mat4 u_view;
+uniform mat4 u_projection;
+out vec3 v_colour;
+void main() {
+    v_colour = a_colour;
+    gl_Position = u_projection * u_view * vec4(a_position, 1.0);
+}
+)";
+
+constexpr const char* kLineFragment = R"(#version 330 core
+in vec3 v_colour;
+out vec4 frag_colour;
+void main() { frag_colour = vec4(v_colour, 1.0); }
+)";
+
+constexpr const char* kBackgroundVertex = R"(#version 330 core
+out float v_height;
+void main() {
+    vec2 corners[3] = vec2[](vec2(-1.0, -1.0), vec2(3.0, -1.0), vec2(-1.0, 3.0));
+    v_height = corners[gl_VertexID].y * 0.5 + 0.5;
+    gl_Position = vec4(corners[gl_VertexID], 0.999, 1.0);
+}
+)";
+
+constexpr const char* kBackgroundFragment = R"(#version 330 core
+in float v_height;
+uniform vec3 u_top;
+uniform vec3 u_bottom;
+out vec4 frag_colour;
+void main() { frag_colour = vec4(mix(u_bottom, u_top, clamp(v_height, 0.0, 1.0)), 1.0); }
+)";
+
+GLuint compile(GLenum type, const char* source, const char* name) {
+    GLuint shader = glCreateShader(type);
+    glShaderSource(shader, 1, &source, nullptr);
+    glCompileShader(shader);
+    GLint ok = 0;
+    glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[2048];
+        glGetShaderInfoLog(shader, sizeof log, nullptr, log);
+        throw std::runtime_error(std::string("face renderer: the ") + name + " shader failed: " + log);
+    }
+    return shader;
+}
+
+GLuint link(const char* vertex, const char* fragment, const char* name) {
+    GLuint program = glCreateProgram();
+    GLuint vs = compile(GL_VERTEX_SHADER, vertex, name);
+    GLuint fs = compile(GL_FRAGMENT_SHADER, fragment, name);
+    glAttachShader(program, vs);
+    glAttachShader(program, fs);
+    glLinkProgram(program);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(program, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[2048];
+        glGetProgramInfoLog(program, sizeof log, nullptr, log);
+        throw std::runtime_error(std::string("face renderer: the ") + name + " program failed to link: " + log);
+    }
+    return program;
+}
+
+struct LineVertex {
+    glm::vec3 position;
+    glm::vec3 colour;
+};
+
+glm::vec3 kindColour(face::ChannelKind kind) {
+    switch (kind) {
+        case face::ChannelKind::Linear: return {0.95f, 0.35f, 0.30f};
+        case face::ChannelKind::Sphincter: return {0.35f, 0.75f, 0.95f};
+        case face::ChannelKind::Sheet: return {0.55f, 0.90f, 0.45f};
+        case face::ChannelKind::Jaw: return {0.95f, 0.80f, 0.30f};
+    }
+    return glm::vec3(1.0f);
+}
+
+void addLine(std::vector<LineVertex>& lines, glm::vec3 a, glm::vec3 b, glm::vec3 colour) {
+    lines.push_back({a, colour});
+    lines.push_back({b, colour});
+}
+
+std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
+    std::vector<LineVertex> lines;
+    for (std::size_t i = 0; i < rig.channelCount(); ++i) {
+        const auto& c = rig.channel(i);
+        glm::vec3 colour = static_cast<int>(i) == selected ? glm::vec3(1.0f) : kindColour(c.kind);
+        switch (c.kind) {
+            case face::ChannelKind::Linear: {
+                addLine(lines, c.linear.tail, c.linear.head, colour);
+                // A short tick marks the skin end.
+                glm::vec3 dir = glm::normalize(c.linear.head - c.linear.tail);
+                glm::vec3 side = glm::normalize(glm::cross(dir, glm::vec3(0, 0, 1))) * 0.25f;
+                addLine(lines, c.linear.head - side, c.linear.head + side, colour);
+                break;
+            }
+            case face::ChannelKind::Sphincter: {
+                const auto& s = c.sphincter;
+                glm::vec3 minor = glm::normalize(glm::cross(s.normal, s.major_axis));
+                constexpr int kSegments = 48;
+                for (int k = 0; k < kSegments; ++k) {
+                    float a0 = 2.0f * std::numbers::pi_v<float> * k / kSegments;
+                    float a1 = 2.0f * std::numbers::pi_v<float> * (k + 1) / kSegments;
+                    auto point = [&](float a) {
+                        return s.centre + s.major_axis * (s.semi_major * std::cos(a)) +
+                               minor * (s.semi_minor * std::sin(a));
+                    };
+                    addLine(lines, point(a0), point(a1), colour);
+                }
+                if (s.mode == face::SphincterMuscle::Mode::Eye) {
+                    addLine(lines, s.centre - s.major_axis * s.semi_major, s.centre + s.major_axis * s.semi_major,
+                            colour * 0.7f);
+                }
+                break;
+            }
+            case face::ChannelKind::Sheet: {
+                const auto& s = c.sheet;
+                glm::vec3 along = s.edge - s.origin;
+                glm::vec3 edge_dir = glm::normalize(along);
+                glm::vec3 fibre = glm::normalize(-s.pull - glm::dot(-s.pull, edge_dir) * edge_dir) * s.fall_end;
+                addLine(lines, s.origin, s.edge, colour);
+                addLine(lines, s.edge, s.edge + fibre, colour);
+                addLine(lines, s.edge + fibre, s.origin + fibre, colour);
+                addLine(lines, s.origin + fibre, s.origin, colour);
+                for (int k = 1; k < 4; ++k) {
+                    glm::vec3 start = s.origin + along * (k / 4.0f);
+                    addLine(lines, start, start + fibre, colour * 0.6f);
+                }
+                break;
+            }
+            case face::ChannelKind::Jaw: {
+                const auto& j = c.jaw;
+                addLine(lines, j.pivot - j.axis * 8.0f, j.pivot + j.axis * 8.0f, colour);
+                addLine(lines, j.pivot - glm::vec3(0, 0.4f, 0), j.pivot + glm::vec3(0, 0.4f, 0), colour);
+                break;
+            }
+        }
+    }
+    return lines;
+}
+
+}  // namespace
+
+struct FaceRenderer::Gl {
+    GLuint face_program = 0, line_program = 0, background_program = 0;
+    GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0, ebo = 0;
+    GLuint line_vao = 0, line_vbo = 0;
+    GLuint background_vao = 0;
+    GLuint skin_texture = 0;
+    GLsizei index_count = 0;
+
+    ~Gl() {
+        glDeleteProgram(face_program);
+        glDeleteProgram(line_program);
+        glDeleteProgram(background_program);
+        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo, heat_vbo, ebo, line_vbo};
+        glDeleteBuffers(7, buffers);
+        GLuint arrays[] = {face_vao, line_vao, background_vao};
+        glDeleteVertexArrays(3, arrays);
+        glDeleteTextures(1, &skin_texture);
+    }
+};
+
+FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(std::make_unique<Gl>()) {
+    auto& g = *gl_;
+    g.face_program = link(kFaceVertex, kFaceFragment, "face");
+    g.line_program = link(kLineVertex, kLineFragment, "overlay");
+    g.background_program = link(kBackgroundVertex, kBackgroundFragment, "background");
+    const auto& mesh = model.mesh;
+    glGenVertexArrays(1, &g.face_vao);
+    glBindVertexArray(g.face_vao);
+    auto attribute = [](GLuint& vbo, GLuint location, int components, const void* data, std::size_t bytes,
+                        GLenum usage) {
+        glGenBuffers(1, &vbo);
+        glBindBuffer(GL_ARRAY_BUFFER, vbo);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(bytes), data, usage);
+        glEnableVertexAttribArray(location);
+        glVertexAttribPointer(location, components, GL_FLOAT, GL_FALSE, 0, nullptr);
+    };
+    std::size_t n = mesh.vertexCount();
+    std::vector<float> no_heat(n, 0.0f);
+    attribute(g.position_vbo, 0, 3, mesh.positions.data(), n * sizeof(glm::vec3), GL_DYNAMIC_DRAW);
+    attribute(g.normal_vbo, 1, 3, nullptr, n * sizeof(glm::vec3), GL_DYNAMIC_DRAW);
+    attribute(g.colour_vbo, 2, 3, mesh.colours.data(), n * sizeof(glm::vec3), GL_STATIC_DRAW);
+    attribute(g.uv_vbo, 3, 2, mesh.uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
+    attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
+    glGenBuffers(1, &g.ebo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.triangles.size() * sizeof(glm::uvec3)),
+                 mesh.triangles.data(), GL_STATIC_DRAW);
+    g.index_count = static_cast<GLsizei>(mesh.triangles.size() * 3);
+
+    glGenVertexArrays(1, &g.line_vao);
+    glBindVertexArray(g.line_vao);
+    glGenBuffers(1, &g.line_vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.line_vbo);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(LineVertex), nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(LineVertex),
+                          reinterpret_cast<void*>(offsetof(LineVertex, colour)));
+    glGenVertexArrays(1, &g.background_vao);
+    glBindVertexArray(0);
+
+    // A neutral grey when the face has no texture, so a missing optional file is not fatal.
+    Image skin{1, 1, {200, 170, 150, 255}};
+    if (!model.texture_path.empty()) skin = readPng(model.texture_path);
+    glGenTextures(1, &g.skin_texture);
+    glBindTexture(GL_TEXTURE_2D, g.skin_texture);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, skin.width, skin.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 skin.rgba.data());
+    glGenerateMipmap(GL_TEXTURE_2D);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+
+    std::vector<glm::vec3> normals(n);
+    face::computeNormals(mesh.positions, mesh.triangles, normals);
+    setPose(mesh.positions, normals);
+}
+
+FaceRenderer::~FaceRenderer() = default;
+
+void FaceRenderer::setPose(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals) {
+    if (positions.size() != model_.mesh.vertexCount() || normals.size() != positions.size()) {
+        throw std::invalid_argument("face renderer: the pose does not match the mesh");
+    }
+    positions_.assign(positions.begin(), positions.end());
+    glBindBuffer(GL_ARRAY_BUFFER, gl_->position_vbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(positions.size_bytes()), positions.data());
+    glBindBuffer(GL_ARRAY_BUFFER, gl_->normal_vbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size_bytes()), normals.data());
+}
+
+std::vector<float> FaceRenderer::influenceMagnitudes(const face::FaceModel& model, int channel) {
+    std::vector<float> heat(model.mesh.vertexCount(), 0.0f);
+    if (channel < 0 || static_cast<std::size_t>(channel) >= model.rig.channelCount()) return heat;
+    const auto& c = model.rig.channel(static_cast<std::size_t>(channel));
+    if (c.kind == face::ChannelKind::Jaw) {
+        heat = model.influence.jawWeights();
+        return heat;
+    }
+    float largest = 0.0f;
+    for (const auto& vi : model.influence.channel(static_cast<std::size_t>(channel))) {
+        float m = glm::length(std::min(vi.gain, vi.limit) * vi.toward + vi.push);
+        heat[vi.vertex] = m;
+        largest = std::max(largest, m);
+    }
+    if (largest > 0.0f) {
+        for (auto& h : heat) h /= largest;
+    }
+    return heat;
+}
+
+void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options, int width, int height) {
+    auto& g = *gl_;
+    int heat_channel = options.heat_map ? options.selected_channel : -1;
+    if (heat_channel != heat_channel_) {
+        auto heat = influenceMagnitudes(model_, heat_channel);
+        glBindBuffer(GL_ARRAY_BUFFER, g.heat_vbo);
+        glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(heat.size() * sizeof(float)), heat.data());
+        heat_channel_ = heat_channel;
+    }
+    glm::mat4 view = camera.view();
+    glm::mat4 projection = camera.projection(static_cast<float>(width) / static_cast<float>(std::max(height, 1)));
+
+    glDisable(GL_DEPTH_TEST);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glUseProgram(g.background_program);
+    glUniform3fv(glGetUniformLocation(g.background_program, "u_top"), 1, glm::value_ptr(options.background_top));
+    glUniform3fv(glGetUniformLocation(g.background_program, "u_bottom"), 1,
+                 glm::value_ptr(options.background_bottom));
+    glBindVertexArray(g.background_vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glUseProgram(g.face_program);
+    glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_view"), 1, GL_FALSE, glm::value_ptr(view));
+    glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_projection"), 1, GL_FALSE,
+                       glm::value_ptr(projection));
+    glUniform1i(glGetUniformLocation(g.face_program, "u_heat_map"), heat_channel >= 0 ? 1 : 0);
+    glUniform1i(glGetUniformLocation(g.face_program, "u_flat_colour"), 0);
+    glUniform1i(glGetUniformLocation(g.face_program, "u_skin"), 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, g.skin_texture);
+    glBindVertexArray(g.face_vao);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.0f, 1.0f);
+    glDrawElements(GL_TRIANGLES, g.index_count, GL_UNSIGNED_INT, nullptr);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    if (options.wireframe) {
+        glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+        glUniform1i(glGetUniformLocation(g.face_program, "u_flat_colour"), 1);
+        glUniform3f(glGetUniformLocation(g.face_program, "u_colour"), 0.15f, 0.12f, 0.11f);
+        glDrawElements(GL_TRIANGLES, g.index_count, GL_UNSIGNED_INT, nullptr);
+        glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    }
+    if (options.muscle_overlay) {
+        auto lines = overlayLines(model_.rig, options.selected_channel);
+        glDisable(GL_DEPTH_TEST);
+        glUseProgram(g.line_program);
+        glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_view"), 1, GL_FALSE, glm::value_ptr(view));
+        glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_projection"), 1, GL_FALSE,
+                           glm::value_ptr(projection));
+        glBindVertexArray(g.line_vao);
+        glBindBuffer(GL_ARRAY_BUFFER, g.line_vbo);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * sizeof(LineVertex)), lines.data(),
+                     GL_STREAM_DRAW);
+        glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(lines.size()));
+    }
+    glBindVertexArray(0);
+    glUseProgram(0);
+}
+
+}  // namespace facsimile::render

@@ -1,0 +1,54 @@
+#pragma once
+// Draws the face with smooth shading from per-frame normals, a skin material and three lights,
+// plus optional overlays: wireframe, the rig's muscles, and an influence heat map.
+//
+// Needs a current OpenGL 3.3 core context for its whole life; owns its GL objects. Call
+// setPose() whenever the deformed positions change, then draw() into a bound target.
+
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "face/face_model.hpp"
+#include "render/camera.hpp"
+
+namespace facsimile::render {
+
+struct RenderOptions {
+    bool wireframe = false;
+    bool muscle_overlay = false;
+    bool heat_map = false;          ///< tint by the selected channel's influence
+    int selected_channel = -1;      ///< rig index; highlighted in the overlay, used by the heat map
+    glm::vec3 background_top{0.23f, 0.25f, 0.29f};
+    glm::vec3 background_bottom{0.09f, 0.10f, 0.12f};
+};
+
+class FaceRenderer {
+public:
+    /// `model` must outlive the renderer. Throws std::runtime_error when a shader fails to
+    /// compile or the skin texture cannot be read (the message names it).
+    explicit FaceRenderer(const face::FaceModel& model);
+    ~FaceRenderer();
+    FaceRenderer(const FaceRenderer&) = delete;
+    FaceRenderer& operator=(const FaceRenderer&) = delete;
+
+    /// Uploads deformed positions and normals (one per mesh vertex).
+    void setPose(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals);
+    /// Draws into the currently bound framebuffer of `width` x `height` pixels.
+    void draw(const OrbitCamera& camera, const RenderOptions& options, int width, int height);
+
+    /// Per-vertex influence of a channel at activation 1, normalised to 0..1 (for the heat map).
+    static std::vector<float> influenceMagnitudes(const face::FaceModel& model, int channel);
+
+private:
+    struct Gl;
+    const face::FaceModel& model_;
+    std::unique_ptr<Gl> gl_;
+    int heat_channel_ = -2;
+    std::vector<glm::vec3> positions_;
+};
+
+}  // namespace facsimile::render

@@ -1,0 +1,19 @@
+#include "render/offscreen_renderer.hpp"
+
+namespace facsimile::render {
+
+OffscreenRenderer::OffscreenRenderer(const face::FaceModel& model)
+    : model_(model), context_(), renderer_(model) {}
+
+Image OffscreenRenderer::render(std::span<const float> activations, const OrbitCamera& camera,
+                                const RenderOptions& options, int width, int height) {
+    model_.deform(activations, positions_, normals_);
+    renderer_.setPose(positions_, normals_);
+    target_.resize(width, height);
+    target_.bind();
+    renderer_.draw(camera, options, target_.width(), target_.height());
+    target_.resolve();
+    return Image{target_.width(), target_.height(), target_.readPixels()};
+}
+
+}  // namespace facsimile::render
