@@ -7,10 +7,17 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "ui/suite.hpp"
 
 int main(int argc, char** argv) {
-    CLI::App app{"facsimile: a FACS-driven face on a Waters muscle rig, animated from AU streams"};
+    CLI::App app{"facsimile: a FACS-driven face on a Waters muscle rig, animated from AU streams.\n"
+                 "With no subcommand it opens the tool suite."};
     app.require_subcommand(0, 1);
+    facsimile::ui::SuiteOptions suite;
+    app.add_option("--quit-after-frames", suite.quit_after_frames,
+                   "open the suite, draw this many frames, then exit (smoke tests, scripted screenshots)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--screenshot", suite.screenshot, "with --quit-after-frames: save the whole window as PNG");
     facsimile::app::addRenderCommand(app);
     facsimile::app::addRigCommand(app);
     try {
@@ -21,9 +28,11 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "facsimile: %s\n", e.what());
         return 1;
     }
-    if (app.get_subcommands().empty()) {
-        std::fprintf(stderr, "facsimile: the tool suite is not built yet\n");
+    if (!app.get_subcommands().empty()) return 0;
+    try {
+        return facsimile::ui::runSuite(suite);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "facsimile: %s\n", e.what());
         return 1;
     }
-    return 0;
 }

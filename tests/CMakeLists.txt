@@ -21,7 +21,41 @@ function(facsimile_test name folder)
 endfunction()
 
 facsimile_test(test_face face facsimile_face)
+
+# Benchmarks (Google Benchmark). ctest runs them briefly as a smoke test; the figures in
+# docs/benchmarks.md come from full runs.
+find_package(benchmark REQUIRED)
+add_executable(bench_deform bench/bench_deform.cpp)
+target_link_libraries(bench_deform PRIVATE facsimile_face benchmark::benchmark)
+target_compile_definitions(bench_deform PRIVATE ${FACSIMILE_TEST_DEFINES})
+add_test(NAME "bench: deformation (smoke)" COMMAND bench_deform --benchmark_min_time=0.01)
 facsimile_test(test_facs facs facsimile_facs)
 facsimile_test(test_stream stream facsimile_stream)
 facsimile_test(test_render render facsimile_render)
 facsimile_test(test_ui ui facsimile_ui)
+
+# Whole-program checks, run as a user would: the suite draws frames and saves a screenshot
+# (under the xvfb-run that `make test` wraps ctest in), the subcommands work on real input and
+# refuse bad input with a message naming what is wrong and a non-zero exit.
+set(FACSIMILE_EXE $<TARGET_FILE:facsimile>)
+set(EXPECT_FAILURE ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
+add_test(NAME "app: the suite opens, draws frames and saves a screenshot"
+         COMMAND ${FACSIMILE_EXE} --quit-after-frames 3 --screenshot ${CMAKE_CURRENT_BINARY_DIR}/suite-smoke.png)
+add_test(NAME "app: render draws the neutral face"
+         COMMAND ${FACSIMILE_EXE} render -o ${CMAKE_CURRENT_BINARY_DIR}/neutral.png --size 320x240)
+add_test(NAME "app: render with muscles, a view and overlays"
+         COMMAND ${FACSIMILE_EXE} render --muscles "Left_Zygomatic_Major=1.2,Right_Zygomatic_Major=1.2,Jaw=0.4"
+                 --view three-quarter --wireframe --overlay -o ${CMAKE_CURRENT_BINARY_DIR}/smile.png --size 320x240)
+add_test(NAME "app: rig lists the channels" COMMAND ${FACSIMILE_EXE} rig)
+set_tests_properties("app: rig lists the channels" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "Left_Orbicularis_Oculi +sphincter +0..1")
+add_test(NAME "app: render refuses an unknown muscle"
+         COMMAND ${EXPECT_FAILURE} "no channel named 'Left_Nose'" ${FACSIMILE_EXE} render --muscles Left_Nose=1 -o x.png)
+add_test(NAME "app: render refuses an out-of-range value"
+         COMMAND ${EXPECT_FAILURE} "Jaw = 3" ${FACSIMILE_EXE} render --muscles Jaw=3 -o x.png)
+add_test(NAME "app: render refuses a bad size"
+         COMMAND ${EXPECT_FAILURE} "--size '12by7'" ${FACSIMILE_EXE} render --size 12by7 -o x.png)
+add_test(NAME "app: render refuses a bad view"
+         COMMAND ${EXPECT_FAILURE} "--view 'top'" ${FACSIMILE_EXE} render --view top -o x.png)
+add_test(NAME "app: render into a missing folder says why"
+         COMMAND ${EXPECT_FAILURE} "no/such/folder/x.png" ${FACSIMILE_EXE} render -o /no/such/folder/x.png)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <glm/geometric.hpp>
@@ -247,8 +248,11 @@ void DeformJob::validate() const {
         float value = activations[c];
         if (!std::isfinite(value)) throw DeformError("deform: " + channel.name + " is not a finite number");
         if (value < channel.min_value || value > channel.max_value) {
-            throw DeformError("deform: " + channel.name + " = " + std::to_string(value) + " is outside " +
-                              std::to_string(channel.min_value) + ".." + std::to_string(channel.max_value));
+            char message[256];
+            std::snprintf(message, sizeof message, "deform: %s = %g is outside %g..%g", channel.name.c_str(),
+                          static_cast<double>(value), static_cast<double>(channel.min_value),
+                          static_cast<double>(channel.max_value));
+            throw DeformError(message);
         }
     }
 }

@@ -1,0 +1,107 @@
+// Image tests: the face rendered offscreen (Mesa's software OpenGL, EGL surfaceless).
+
+#include <filesystem>
+
+#include <doctest/doctest.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "face/face_model.hpp"
+#include "render/offscreen_renderer.hpp"
+
+using namespace facsimile;
+
+namespace {
+
+const face::FaceModel& shippedFace() {
+    static const face::FaceModel model = face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
+    return model;
+}
+
+bool isSkinLike(const render::Image& image, int x, int y) {
+    const auto* p = &image.rgba[(static_cast<std::size_t>(y) * image.width + x) * 4];
+    return p[0] > 110 && p[0] > p[2] + 20;
+}
+
+glm::ivec2 project(const render::OrbitCamera& camera, glm::vec3 point, int width, int height) {
+    glm::vec4 clip = camera.projection(static_cast<float>(width) / height) * camera.view() * glm::vec4(point, 1.0f);
+    glm::vec3 ndc = glm::vec3(clip) / clip.w;
+    return {static_cast<int>((ndc.x * 0.5f + 0.5f) * width), static_cast<int>((0.5f - ndc.y * 0.5f) * height)};
+}
+
+}  // namespace
+
+TEST_CASE("neutral and jaw-open renders differ in the mouth region; the face fills the frame sensibly") {
+    const auto& model = shippedFace();
+    render::OffscreenRenderer renderer(model);
+    constexpr int kWidth = 320, kHeight = 240;
+    auto camera = render::OrbitCamera::preset(render::ViewPreset::Front);
+    std::vector<float> neutral(model.rig.channelCount(), 0.0f);
+    std::vector<float> open = neutral;
+    open[*model.rig.channelIndex("Jaw")] = 1.0f;
+    render::Image a = renderer.render(neutral, camera, {}, kWidth, kHeight);
+    render::Image b = renderer.render(open, camera, {}, kWidth, kHeight);
+    REQUIRE(a.width == kWidth);
+    REQUIRE(a.rgba.size() == b.rgba.size());
+
+    int skin = 0;
+    for (int y = 0; y < kHeight; ++y) {
+        for (int x = 0; x < kWidth; ++x) skin += isSkinLike(a, x, y);
+    }
+    double coverage = static_cast<double>(skin) / (kWidth * kHeight);
+    CHECK(coverage > 0.2);
+    CHECK(coverage < 0.8);
+
+    // Pixels that change between the two, inside and outside a box around the mouth.
+    glm::vec3 mouth = model.mesh.positions[static_cast<std::size_t>(model.rig.landmark("lower_inner_lip"))];
+    glm::ivec2 centre = project(camera, mouth, kWidth, kHeight);
+    int inside = 0, outside = 0;
+    for (int y = 0; y < kHeight; ++y) {
+        for (int x = 0; x < kWidth; ++x) {
+            std::size_t i = (static_cast<std::size_t>(y) * kWidth + x) * 4;
+            int diff = std::abs(a.rgba[i] - b.rgba[i]) + std::abs(a.rgba[i + 1] - b.rgba[i + 1]) +
+                       std::abs(a.rgba[i + 2] - b.rgba[i + 2]);
+            if (diff < 40) continue;
+            bool near_mouth = std::abs(x - centre.x) < kWidth / 6 && y > centre.y - kHeight / 20 && y < centre.y + kHeight / 4;
+            (near_mouth ? inside : outside)++;
+        }
+    }
+    CHECK(inside > 300);
+    CHECK(outside < inside / 4);
+    // The upper face does not change at all.
+    glm::ivec2 eye = project(camera, model.mesh.positions[static_cast<std::size_t>(model.rig.landmark("upper_eyelid_left"))],
+                             kWidth, kHeight);
+    std::size_t e = (static_cast<std::size_t>(eye.y) * kWidth + eye.x) * 4;
+    CHECK(a.rgba[e] == b.rgba[e]);
+}
+
+TEST_CASE("overlays and views render without error and change the picture") {
+    const auto& model = shippedFace();
+    render::OffscreenRenderer renderer(model);
+    std::vector<float> neutral(model.rig.channelCount(), 0.0f);
+    auto front = render::OrbitCamera::preset(render::ViewPreset::Front);
+    render::Image plain = renderer.render(neutral, front, {}, 160, 120);
+    render::RenderOptions overlay;
+    overlay.muscle_overlay = true;
+    overlay.wireframe = true;
+    render::Image lined = renderer.render(neutral, front, overlay, 160, 120);
+    CHECK(plain.rgba != lined.rgba);
+    render::Image side = renderer.render(neutral, render::OrbitCamera::preset(render::ViewPreset::Left), {}, 160, 120);
+    CHECK(plain.rgba != side.rgba);
+}
+
+TEST_CASE("PNG files are written whole or not at all") {
+    auto dir = std::filesystem::temp_directory_path() / "facsimile-png-test";
+    std::filesystem::create_directories(dir);
+    render::Image image{2, 2, std::vector<std::uint8_t>(16, 200)};
+    render::writePng(dir / "a.png", image);
+    render::Image back = render::readPng(dir / "a.png");
+    CHECK(back.width == 2);
+    CHECK(back.rgba == image.rgba);
+    // A folder where the file should be: the write fails, says why, and leaves no temporary file.
+    std::filesystem::create_directories(dir / "taken.png");
+    CHECK_THROWS_AS(render::writePng(dir / "taken.png", image), render::ImageError);
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        CHECK(entry.path().filename().string().find(".tmp-") == std::string::npos);
+    }
+    std::filesystem::remove_all(dir);
+}

@@ -1,0 +1,110 @@
+#include "ui/panel_viewport.hpp"
+
+#include <cstdint>
+
+#include <epoxy/gl.h>
+#include <imgui.h>
+
+#include "ui/suite_state.hpp"
+
+namespace facsimile::ui {
+
+ViewportPanel::ViewportPanel() { zone = Zone::Centre; }
+ViewportPanel::~ViewportPanel() = default;
+
+render::Image ViewportPanel::lastFrame() {
+    if (!target_) return {};
+    return render::Image{target_->width(), target_->height(), target_->readPixels()};
+}
+
+void ViewportPanel::drawToolbar(SuiteState& state) {
+    struct Preset {
+        const char* label;
+        render::ViewPreset view;
+    };
+    const Preset presets[] = {{"Front", render::ViewPreset::Front},
+                              {"3/4", render::ViewPreset::ThreeQuarter},
+                              {"Left", render::ViewPreset::Left},
+                              {"Right", render::ViewPreset::Right}};
+    for (const auto& preset : presets) {
+        if (ImGui::Button(preset.label)) {
+            float distance = state.camera.distance;
+            state.camera = render::OrbitCamera::preset(preset.view);
+            state.camera.distance = distance;
+        }
+        ImGui::SameLine();
+    }
+    ImGui::TextDisabled("|");
+    ImGui::SameLine();
+    auto& options = state.render_options;
+    ImGui::Checkbox("Wireframe", &options.wireframe);
+    ImGui::SameLine();
+    ImGui::Checkbox("Muscles", &options.muscle_overlay);
+    ImGui::SameLine();
+    ImGui::Checkbox("Heat map", &options.heat_map);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("Tints the face by the selected muscle's influence (pick one in Muscles)");
+    ImGui::SameLine();
+    if (ImGui::Button("Capture...")) ImGui::OpenPopup("capture");
+    if (ImGui::BeginPopup("capture")) {
+        ImGui::TextUnformatted("Save the viewport as PNG");
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 20);
+        ImGui::InputText("##path", capture_path_, sizeof capture_path_);
+        if (ImGui::Button("Save")) {
+            try {
+                render::writePng(capture_path_, lastFrame());
+                state.setStatus(std::string("Saved the viewport to ") + capture_path_);
+            } catch (const std::exception& e) {
+                state.setStatus(e.what(), true);
+            }
+            ImGui::CloseCurrentPopup();
+        }
+        ImGui::EndPopup();
+    }
+}
+
+void ViewportPanel::draw(SuiteState& state) {
+    drawToolbar(state);
+    ImVec2 size = ImGui::GetContentRegionAvail();
+    int width = static_cast<int>(size.x), height = static_cast<int>(size.y);
+    if (width < 8 || height < 8) return;
+    if (!renderer_) {
+        renderer_ = std::make_unique<render::FaceRenderer>(state.model);
+        target_ = std::make_unique<render::RenderTarget>();
+    }
+    if (uploaded_version_ != state.pose_version) {
+        try {
+            state.model.deform(state.activations, positions_, normals_);
+            renderer_->setPose(positions_, normals_);
+        } catch (const std::exception& e) {
+            state.setStatus(e.what(), true);
+        }
+        uploaded_version_ = state.pose_version;
+    }
+    target_->resize(width, height);
+    target_->bind();
+    renderer_->draw(state.camera, state.render_options, width, height);
+    target_->resolve();
+
+    ImVec2 origin = ImGui::GetCursorScreenPos();
+    // GL's rows run bottom up; flip the image vertically.
+    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::intptr_t>(target_->texture())), size,
+                 ImVec2(0, 1), ImVec2(1, 0));
+    ImGui::SetCursorScreenPos(origin);
+    ImGui::InvisibleButton("##viewport-input", size, ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    ImGuiIO& io = ImGui::GetIO();
+    if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
+        state.camera.orbit(-io.MouseDelta.x * 0.4f, io.MouseDelta.y * 0.4f);
+    }
+    if (ImGui::IsItemHovered()) {
+        if (io.MouseWheel != 0.0f) state.camera.zoom(io.MouseWheel > 0 ? 0.9f : 1.0f / 0.9f);
+        if (ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left)) {
+            float distance = state.camera.distance;
+            state.camera = render::OrbitCamera{};
+            state.camera.distance = distance;
+        }
+    }
+    ImGui::SetCursorScreenPos(ImVec2(origin.x + 8, origin.y + 6));
+    ImGui::TextDisabled("drag to orbit, wheel to zoom, double-click to reset");
+}
+
+}  // namespace facsimile::ui

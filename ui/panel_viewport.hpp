@@ -1,0 +1,35 @@
+#pragma once
+// The face viewport: renders the deformed face into an offscreen target shown as an image,
+// with orbit (drag), zoom (wheel), view presets and overlay switches. Needs the GL context the
+// suite's window owns; the renderer is created on first draw.
+
+#include <memory>
+#include <string>
+
+#include "render/face_renderer.hpp"
+#include "render/image_io.hpp"
+#include "render/render_target.hpp"
+#include "ui/panel.hpp"
+
+namespace facsimile::ui {
+
+class ViewportPanel : public Panel {
+public:
+    ViewportPanel();
+    ~ViewportPanel() override;
+    const char* title() const override { return "Viewport"; }
+    void draw(SuiteState& state) override;
+
+    /// The last rendered frame of the viewport (empty before the first draw).
+    render::Image lastFrame();
+
+private:
+    void drawToolbar(SuiteState& state);
+    std::unique_ptr<render::FaceRenderer> renderer_;
+    std::unique_ptr<render::RenderTarget> target_;
+    std::uint64_t uploaded_version_ = 0;
+    std::vector<glm::vec3> positions_, normals_;
+    char capture_path_[512] = "viewport.png";
+};
+
+}  // namespace facsimile::ui
