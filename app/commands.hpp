@@ -19,5 +19,7 @@ public:
 
 void addRenderCommand(CLI::App& app);
 void addRigCommand(CLI::App& app);
+void addBlendCommand(CLI::App& app);
+void addMixCommand(CLI::App& app);
 
 }  // namespace facsimile::app

@@ -18,8 +18,11 @@ int main(int argc, char** argv) {
                    "open the suite, draw this many frames, then exit (smoke tests, scripted screenshots)")
         ->check(CLI::PositiveNumber);
     app.add_option("--screenshot", suite.screenshot, "with --quit-after-frames: save the whole window as PNG");
+    app.add_option("--expression", suite.expression, "open the suite composing this expression (a name or AUs)");
     facsimile::app::addRenderCommand(app);
     facsimile::app::addRigCommand(app);
+    facsimile::app::addBlendCommand(app);
+    facsimile::app::addMixCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

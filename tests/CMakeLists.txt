@@ -59,3 +59,24 @@ add_test(NAME "app: render refuses a bad view"
          COMMAND ${EXPECT_FAILURE} "--view 'top'" ${FACSIMILE_EXE} render --view top -o x.png)
 add_test(NAME "app: render into a missing folder says why"
          COMMAND ${EXPECT_FAILURE} "no/such/folder/x.png" ${FACSIMILE_EXE} render -o /no/such/folder/x.png)
+add_test(NAME "app: blend shows the rules that fired"
+         COMMAND ${FACSIMILE_EXE} blend surprise)
+set_tests_properties("app: blend shows the rules that fired" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "input:  1\\+2\\+5\\+15\\+16\\+20\\+26.*rule: .*source: .*output: ")
+add_test(NAME "app: blend refuses a number that is not a FACS code"
+         COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} blend "1+2+99")
+add_test(NAME "app: mix prints every channel as JSON"
+         COMMAND ${FACSIMILE_EXE} mix "{1,6,12,14}" --mixer maximum --no-rules --json)
+set_tests_properties("app: mix prints every channel as JSON" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "\"muscles\": \\{.*\"Jaw\": .*\"Right_Zygomatic_Major\"")
+add_test(NAME "app: mix refuses an unknown mixer"
+         COMMAND ${EXPECT_FAILURE} "--mixer 'median'" ${FACSIMILE_EXE} mix happiness --mixer median)
+add_test(NAME "app: mix refuses a broken library naming the file"
+         COMMAND ${EXPECT_FAILURE} "no_such_library.json" ${FACSIMILE_EXE} mix happiness --library no_such_library.json)
+add_test(NAME "app: render an expression by name"
+         COMMAND ${FACSIMILE_EXE} render happiness -o ${CMAKE_CURRENT_BINARY_DIR}/happiness.png --size 320x240)
+add_test(NAME "app: render a batch of stimuli with a contact sheet"
+         COMMAND ${FACSIMILE_EXE} render --batch ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt
+                 --out-dir ${CMAKE_CURRENT_BINARY_DIR}/batch --size 160x120)
+set_tests_properties("app: render a batch of stimuli with a contact sheet" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "contact_sheet.png \\(7 stimuli\\)")

@@ -13,6 +13,9 @@
 
 #include "face/face_model.hpp"
 #include "render/image_io.hpp"
+#include "ui/panel_au_library.hpp"
+#include "ui/panel_composer.hpp"
+#include "ui/panel_inspector.hpp"
 #include "ui/panel_muscles.hpp"
 #include "ui/panel_viewport.hpp"
 #include "ui/suite_state.hpp"
@@ -30,14 +33,39 @@ void glfwErrorToStderr(int code, const char* description) {
 
 class Shell {
 public:
-    Shell(GLFWwindow* window, const face::FaceModel& model) : window_(window), state_(model) {
+    Shell(GLFWwindow* window, const face::FaceModel& model, const SuiteOptions& options)
+        : window_(window), state_(model, facs::ShippedData::load()) {
+        // One explicit list: the order here is the order of tabs in a zone and of the View menu.
         panels_.push_back(std::make_unique<MusclesPanel>());
+        panels_.push_back(std::make_unique<AuLibraryPanel>());
         panels_.push_back(std::make_unique<ViewportPanel>());
-        viewport_ = static_cast<ViewportPanel*>(panels_.back().get());
+        panels_.push_back(std::make_unique<ComposerPanel>());
+        panels_.push_back(std::make_unique<InspectorPanel>());
+        if (std::filesystem::exists(facs::defaultLibraryPath())) {
+            state_.openLibrary(facs::defaultLibraryPath());
+        } else {
+            state_.library_path = facs::defaultLibraryPath();
+            state_.setStatus("No AU library yet: record AUs from the sliders and save", false);
+        }
+        if (!options.expression.empty()) {
+            try {
+                state_.compose(state_.data.expressions.resolve(options.expression));
+            } catch (const facs::NotationError& e) {
+                state_.setStatus("--expression: " + std::string(e.what()), true);
+            }
+        }
+    }
+
+    /// Called when the user closes the window; returns true when it may close now.
+    bool allowClose() {
+        if (!state_.library_dirty || discard_confirmed_) return true;
+        confirm_quit_ = true;
+        return false;
     }
 
     void frame() {
         drawMenuBar();
+        drawQuitGuard();
         const ImGuiViewport* main = ImGui::GetMainViewport();
         float status_height = ImGui::GetFrameHeight();
         Rect work{main->WorkPos.x, main->WorkPos.y, main->WorkSize.x, main->WorkSize.y - status_height};
@@ -59,6 +87,7 @@ private:
     void drawMenuBar() {
         if (!ImGui::BeginMainMenuBar()) return;
         if (ImGui::BeginMenu("File")) {
+            if (ImGui::MenuItem("Save AU library", "Ctrl+S")) saveLibrary();
             if (ImGui::MenuItem("Quit", "Ctrl+Q")) glfwSetWindowShouldClose(window_, GLFW_TRUE);
             ImGui::EndMenu();
         }
@@ -74,6 +103,35 @@ private:
         ImGui::EndMainMenuBar();
         if (ImGui::IsKeyPressed(GLFW_KEY_F) && !ImGui::GetIO().WantTextInput) state_.camera = render::OrbitCamera{};
         if (ImGui::GetIO().KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_Q)) glfwSetWindowShouldClose(window_, GLFW_TRUE);
+        if (ImGui::GetIO().KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_S)) saveLibrary();
+    }
+
+    void saveLibrary() {
+        if (state_.library_path.empty()) state_.library_path = facs::defaultLibraryPath();
+        state_.saveLibrary(state_.library_path);
+    }
+
+    void drawQuitGuard() {
+        if (confirm_quit_) {
+            ImGui::OpenPopup("Unsaved changes");
+            confirm_quit_ = false;
+        }
+        if (!ImGui::BeginPopupModal("Unsaved changes", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) return;
+        ImGui::Text("The AU library %s has unsaved changes.", state_.library_path.filename().c_str());
+        if (ImGui::Button("Save and quit")) {
+            saveLibrary();
+            if (!state_.library_dirty) glfwSetWindowShouldClose(window_, GLFW_TRUE);
+            ImGui::CloseCurrentPopup();
+        }
+        ImGui::SameLine();
+        if (ImGui::Button("Quit without saving")) {
+            discard_confirmed_ = true;
+            glfwSetWindowShouldClose(window_, GLFW_TRUE);
+            ImGui::CloseCurrentPopup();
+        }
+        ImGui::SameLine();
+        if (ImGui::Button("Cancel")) ImGui::CloseCurrentPopup();
+        ImGui::EndPopup();
     }
 
     void drawZone(Zone zone, const Rect& rect) {
@@ -127,6 +185,8 @@ private:
         ImGui::Begin("##status", nullptr, kPinnedWindow | ImGuiWindowFlags_NoScrollbar);
         ImGui::Text("%.0f fps", static_cast<double>(ImGui::GetIO().Framerate));
         ImGui::SameLine(0, 24);
+        ImGui::Text("library %s%s", state_.library_path.filename().c_str(), state_.library_dirty ? " *" : "");
+        ImGui::SameLine(0, 24);
         if (!state_.status.empty()) {
             ImVec4 colour = state_.status_is_error ? ImVec4(1.0f, 0.45f, 0.4f, 1.0f) : ImVec4(0.7f, 0.9f, 0.7f, 1.0f);
             ImGui::TextColored(colour, "%s", state_.status.c_str());
@@ -139,7 +199,8 @@ private:
     SuiteState state_;
     LayoutState layout_state_;
     std::vector<std::unique_ptr<Panel>> panels_;
-    ViewportPanel* viewport_ = nullptr;
+    bool confirm_quit_ = false;
+    bool discard_confirmed_ = false;
 };
 
 bool saveWindowScreenshot(const std::string& path, int width, int height) {
@@ -201,9 +262,13 @@ int runSuite(const SuiteOptions& options) {
 
     int exit_code = 0;
     {
-        Shell shell(window, model);
+        Shell shell(window, model, options);
         int frames = 0;
-        while (!glfwWindowShouldClose(window)) {
+        while (true) {
+            if (glfwWindowShouldClose(window)) {
+                if (shell.allowClose()) break;
+                glfwSetWindowShouldClose(window, GLFW_FALSE);
+            }
             glfwPollEvents();
             ImGui_ImplOpenGL3_NewFrame();
             ImGui_ImplGlfw_NewFrame();
@@ -222,7 +287,8 @@ int runSuite(const SuiteOptions& options) {
                 if (!options.screenshot.empty() && !saveWindowScreenshot(options.screenshot, width, height)) {
                     exit_code = 1;
                 }
-                glfwSetWindowShouldClose(window, GLFW_TRUE);
+                glfwSwapBuffers(window);
+                break;
             }
             glfwSwapBuffers(window);
         }

@@ -9,6 +9,7 @@ namespace facsimile::ui {
 struct SuiteOptions {
     int quit_after_frames = -1;  ///< > 0: draw this many frames, then exit (smoke tests)
     std::string screenshot;      ///< with quit_after_frames: save the whole window here first
+    std::string expression;      ///< compose this expression (name or AUs) on start
     int width = 1600;
     int height = 1000;
 };

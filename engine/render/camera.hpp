@@ -18,7 +18,7 @@ struct OrbitCamera {
     glm::vec3 target{0.0f, -0.6f, 2.0f};  ///< the middle of the face, cm
     float yaw_degrees = 0.0f;             ///< 0 looks at the face; +90 from the subject's left
     float pitch_degrees = 0.0f;           ///< + looks from above
-    float distance = 44.0f;               ///< cm from the target
+    float distance = 40.0f;               ///< cm from the target
     float fov_degrees = 30.0f;
 
     static OrbitCamera preset(ViewPreset view);

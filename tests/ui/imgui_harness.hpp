@@ -3,8 +3,10 @@
 // input the 1.86 way (io.MousePos / io.MouseDown).
 
 #include <functional>
+#include <optional>
 
 #include <imgui.h>
+#include <imgui_internal.h>
 
 namespace facsimile::test {
 
@@ -44,6 +46,25 @@ public:
         frame(body);
         io.MouseDown[0] = false;
         frame(body);
+    }
+
+    /// Finds where the item `label` is drawn by sweeping the mouse until ImGui reports it hovered.
+    /// `label` is resolved in the harness window's ID scope, so it must be drawn by `body` outside
+    /// any child window or PushID.
+    std::optional<ImVec2> locate(const char* label, const std::function<void()>& body, float step = 4.0f) {
+        ImGuiIO& io = ImGui::GetIO();
+        for (float y = step / 2; y < io.DisplaySize.y; y += step) {
+            for (float x = step / 2; x < io.DisplaySize.x; x += step * 4) {
+                io.MousePos = ImVec2(x, y);
+                bool hovered = false;
+                frame([&] {
+                    body();
+                    hovered = ImGui::GetCurrentContext()->HoveredId == ImGui::GetID(label);
+                });
+                if (hovered) return ImVec2(x, y);
+            }
+        }
+        return std::nullopt;
     }
 
 private:

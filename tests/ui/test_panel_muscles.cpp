@@ -39,7 +39,7 @@ int clickFirstSlider(test::ImGuiHarness& ui, ui::SuiteState& state, ui::MusclesP
 
 TEST_CASE("clicking a muscle slider sets it and, with the symmetry lock, its mirror") {
     test::ImGuiHarness ui(ImVec2(420, 800));
-    ui::SuiteState state(shippedFace());
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
     ui::MusclesPanel panel;
     int channel = clickFirstSlider(ui, state, panel, 230);
     REQUIRE(channel >= 0);
@@ -52,7 +52,7 @@ TEST_CASE("clicking a muscle slider sets it and, with the symmetry lock, its mir
 
 TEST_CASE("without the symmetry lock only the slider clicked moves") {
     test::ImGuiHarness ui(ImVec2(420, 800));
-    ui::SuiteState state(shippedFace());
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
     state.symmetry_lock = false;
     ui::MusclesPanel panel;
     int channel = clickFirstSlider(ui, state, panel, 230);
@@ -63,7 +63,7 @@ TEST_CASE("without the symmetry lock only the slider clicked moves") {
 }
 
 TEST_CASE("suite state clamps to the channel's range and resets") {
-    ui::SuiteState state(shippedFace());
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
     auto jaw = *shippedFace().rig.channelIndex("Jaw");
     state.setActivation(jaw, 7.0f);
     CHECK(state.activations[jaw] == 1.0f);
