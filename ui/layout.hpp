@@ -24,6 +24,7 @@ struct LayoutState {
     float left_width = 380;
     float right_width = 400;
     float bottom_height = 250;
+    friend bool operator==(const LayoutState&, const LayoutState&) = default;
 };
 
 struct ZoneLayout {

@@ -19,6 +19,8 @@ public:
 
     bool visible = true;
     Zone zone = Zone::Left;
+    bool floating = false;  ///< drawn in its own movable window instead of its zone
+    bool bring_forward = false;  ///< select its tab (or focus its window) on the next frame
 };
 
 }  // namespace facsimile::ui

@@ -17,11 +17,11 @@ void ComposerPanel::syncTextFrom(const SuiteState& state) {
     error_.clear();
 }
 
-void ComposerPanel::setText(SuiteState& state, const std::string& text) {
+void ComposerPanel::setText(SuiteState& state, const std::string& text, bool undoable) {
     std::strncpy(text_, text.c_str(), sizeof text_ - 1);
     text_[sizeof text_ - 1] = '\0';
     try {
-        state.compose(state.data.expressions.resolve(text), live);
+        state.compose(state.data.expressions.resolve(text), live, undoable);
         last_synced_ = facs::formatFacs(state.composed);
         error_.clear();
     } catch (const facs::NotationError& e) {
@@ -43,9 +43,9 @@ void ComposerPanel::draw(SuiteState& state) {
     ImGui::TextUnformatted("FACS");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(-1);
-    if (ImGui::InputTextWithHint("##facs", "e.g. 1+2+5B+26, L12:0.7, {1,6,12,14}", text_, sizeof text_)) {
-        setText(state, text_);
-    }
+    bool typed = ImGui::InputTextWithHint("##facs", "e.g. 1+2+5B+26, L12:0.7, {1,6,12,14}", text_, sizeof text_);
+    if (ImGui::IsItemActivated()) state.checkpoint("edit the FACS text");
+    if (typed) setText(state, text_, false);
     if (!error_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s", error_.c_str());
     std::string packet = facs::formatPacket(state.composed);
     ImGui::TextDisabled("packet %s  (%zu bytes)", packet.c_str(), packet.size());
@@ -61,7 +61,7 @@ void ComposerPanel::draw(SuiteState& state) {
     bool changed = false;
     std::size_t remove = state.composed.units.size();
     for (std::size_t i = 0; i < state.composed.units.size(); ++i) {
-        auto& unit = state.composed.units[i];
+        facs::AuActivation unit = state.composed.units[i];  // edited as a copy so undo sees the old one
         ImGui::PushID(static_cast<int>(i));
         std::string name = state.data.catalogue.nameOf(facs::AuKey(unit.au));
         ImGui::Text("AU %-2d", unit.au);
@@ -71,6 +71,7 @@ void ComposerPanel::draw(SuiteState& state) {
         int side = static_cast<int>(unit.side);
         ImGui::SetNextItemWidth(ImGui::GetFontSize() * 3.5f);
         if (ImGui::Combo("##side", &side, sides, 3)) {
+            state.checkpoint("side of AU " + std::to_string(unit.au));
             unit.side = static_cast<facs::Side>(side);
             changed = true;
         }
@@ -78,13 +79,17 @@ void ComposerPanel::draw(SuiteState& state) {
         ImGui::SetNextItemWidth(-ImGui::GetFontSize() * 2);
         char letter = facs::intensityLetter(unit.intensity);
         std::string format = letter ? std::string("%.2f (") + letter + ")" : std::string("%.2f");
-        if (ImGui::SliderFloat("##intensity", &unit.intensity, 0.0f, 1.0f, format.c_str())) changed = true;
+        bool moved = ImGui::SliderFloat("##intensity", &unit.intensity, 0.0f, 1.0f, format.c_str());
+        if (ImGui::IsItemActivated()) state.checkpoint("intensity of AU " + std::to_string(unit.au));
+        changed |= moved;
         if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s: degree of activation", name.c_str());
         ImGui::SameLine();
         if (ImGui::SmallButton("x")) remove = i;
         ImGui::PopID();
+        state.composed.units[i] = unit;
     }
     if (remove < state.composed.units.size()) {
+        state.checkpoint("remove AU " + std::to_string(state.composed.units[remove].au));
         state.composed.units.erase(state.composed.units.begin() + static_cast<std::ptrdiff_t>(remove));
         changed = true;
     }
@@ -105,6 +110,7 @@ void ComposerPanel::draw(SuiteState& state) {
         bool present = false;
         for (const auto& unit : state.composed.units) present |= unit.au == add_au_ && unit.side == facs::Side::Both;
         if (!present) {
+            state.checkpoint("add AU " + std::to_string(add_au_));
             state.composed.units.push_back({add_au_, 1.0f, facs::Side::Both});
             changed = true;
         }

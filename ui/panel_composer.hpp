@@ -17,7 +17,7 @@ public:
     bool live = true;  ///< show the composition on the face as it changes
 
     /// Replaces the text field and, when it parses, the composed expression.
-    void setText(SuiteState& state, const std::string& text);
+    void setText(SuiteState& state, const std::string& text, bool undoable = true);
     const std::string& error() const { return error_; }
 
 private:

@@ -52,10 +52,14 @@ void channelSlider(SuiteState& state, int channel, const char* side, float width
     ImGui::PushID(channel);
     ImGui::SetNextItemWidth(width);
     std::string format = std::string(side) + " %.2f";
-    if (ImGui::SliderFloat("##value", &value, c.min_value, c.max_value, format.c_str())) {
-        state.setActivation(static_cast<std::size_t>(channel), value);
+    bool changed = ImGui::SliderFloat("##value", &value, c.min_value, c.max_value, format.c_str());
+    // One undo step per drag: remember the state when the drag starts, before it changes.
+    if (ImGui::IsItemActivated()) state.checkpoint("move " + c.name);
+    if (changed) state.setActivation(static_cast<std::size_t>(channel), value);
+    if (ImGui::IsItemClicked(ImGuiMouseButton_Right)) {
+        state.checkpoint("zero " + c.name);
+        state.setActivation(static_cast<std::size_t>(channel), 0.0f);
     }
-    if (ImGui::IsItemClicked(ImGuiMouseButton_Right)) state.setActivation(static_cast<std::size_t>(channel), 0.0f);
     if (ImGui::IsItemHovered()) {
         ImGui::SetTooltip("%s\n%s\nrange %.1f..%.1f; right-click resets", c.name.c_str(), c.description.c_str(),
                           static_cast<double>(c.min_value), static_cast<double>(c.max_value));
@@ -96,7 +100,10 @@ void drawRows(SuiteState& state, const std::vector<Row>& rows, const char* filte
 }  // namespace
 
 void MusclesPanel::draw(SuiteState& state) {
-    if (ImGui::Button("Reset all")) state.resetActivations();
+    if (ImGui::Button("Reset all")) {
+        state.checkpoint("reset all muscles");
+        state.resetActivations();
+    }
     ImGui::SameLine();
     ImGui::Checkbox("Symmetry lock", &state.symmetry_lock);
     if (ImGui::IsItemHovered()) ImGui::SetTooltip("Moving a left or right muscle moves its mirror too");

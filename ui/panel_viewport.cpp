@@ -1,6 +1,7 @@
 #include "ui/panel_viewport.hpp"
 
 #include <cstdint>
+#include <cstdio>
 
 #include <epoxy/gl.h>
 #include <imgui.h>
@@ -15,6 +16,19 @@ ViewportPanel::~ViewportPanel() = default;
 render::Image ViewportPanel::lastFrame() {
     if (!target_) return {};
     return render::Image{target_->width(), target_->height(), target_->readPixels()};
+}
+
+void ViewportPanel::startRecording(const std::filesystem::path& directory) {
+    std::error_code error;
+    std::filesystem::create_directories(directory, error);
+    if (error) throw std::runtime_error(directory.string() + ": cannot create the folder: " + error.message());
+    record_dir_ = directory;
+    recorded_frames_ = 0;
+}
+
+int ViewportPanel::stopRecording() {
+    record_dir_.clear();
+    return recorded_frames_;
 }
 
 void ViewportPanel::drawToolbar(SuiteState& state) {
@@ -84,6 +98,16 @@ void ViewportPanel::draw(SuiteState& state) {
     target_->bind();
     renderer_->draw(state.camera, state.render_options, width, height);
     target_->resolve();
+    if (recording()) {
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%05d.png", ++recorded_frames_);
+        try {
+            render::writePng(record_dir_ / name, lastFrame());
+        } catch (const std::exception& e) {
+            state.setStatus(std::string("Recording stopped: ") + e.what(), true);
+            stopRecording();
+        }
+    }
 
     ImVec2 origin = ImGui::GetCursorScreenPos();
     // GL's rows run bottom up; flip the image vertically.

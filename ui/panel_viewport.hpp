@@ -3,6 +3,7 @@
 // with orbit (drag), zoom (wheel), view presets and overlay switches. Needs the GL context the
 // suite's window owns; the renderer is created on first draw.
 
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -23,6 +24,12 @@ public:
     /// The last rendered frame of the viewport (empty before the first draw).
     render::Image lastFrame();
 
+    /// Writes every frame from now on as DIR/frame_00001.png, ... Throws when DIR cannot be made.
+    void startRecording(const std::filesystem::path& directory);
+    /// Returns how many frames were written.
+    int stopRecording();
+    bool recording() const { return !record_dir_.empty(); }
+
 private:
     void drawToolbar(SuiteState& state);
     std::unique_ptr<render::FaceRenderer> renderer_;
@@ -30,6 +37,8 @@ private:
     std::uint64_t uploaded_version_ = 0;
     std::vector<glm::vec3> positions_, normals_;
     char capture_path_[512] = "viewport.png";
+    std::filesystem::path record_dir_;
+    int recorded_frames_ = 0;
 };
 
 }  // namespace facsimile::ui

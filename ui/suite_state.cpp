@@ -89,6 +89,7 @@ bool SuiteState::recordFromSliders(const facs::AuKey& key) {
         setStatus("Nothing to record: every muscle is at 0. Move the sliders first.", true);
         return false;
     }
+    Snapshot before = snapshot("record AU " + key.toString());
     try {
         bool replaced = library.contains(key);
         const facs::AuEntry* previous = library.find(key);
@@ -97,6 +98,8 @@ bool SuiteState::recordFromSliders(const facs::AuKey& key) {
         setStatus(std::string(replaced ? "Modified AU " : "Recorded AU ") + key.toString() + " (" +
                   data.catalogue.nameOf(key) + ") from " + std::to_string(muscles.size()) + " muscles");
         reevaluate(false);
+        undo_.push_back(std::move(before));
+        redo_.clear();
         return true;
     } catch (const std::exception& e) {
         setStatus(e.what(), true);
@@ -105,7 +108,9 @@ bool SuiteState::recordFromSliders(const facs::AuKey& key) {
 }
 
 bool SuiteState::deleteUnit(const facs::AuKey& key) {
-    if (!library.remove(key)) return false;
+    if (!library.contains(key)) return false;
+    checkpoint("delete AU " + key.toString());
+    library.remove(key);
     library_dirty = true;
     setStatus("Deleted AU " + key.toString());
     reevaluate(false);
@@ -115,6 +120,7 @@ bool SuiteState::deleteUnit(const facs::AuKey& key) {
 void SuiteState::previewUnit(const facs::AuKey& key, float intensity) {
     const facs::AuEntry* entry = library.find(key);
     if (!entry) return;
+    checkpoint("show AU " + key.toString());
     std::vector<float> values(activations.size(), 0.0f);
     for (const auto& [name, value] : entry->muscles) {
         if (auto index = model.rig.channelIndex(name)) values[*index] = value * intensity;
@@ -122,7 +128,8 @@ void SuiteState::previewUnit(const facs::AuKey& key, float intensity) {
     setActivations(values);
 }
 
-void SuiteState::compose(facs::Expression expression, bool live) {
+void SuiteState::compose(facs::Expression expression, bool live, bool undoable) {
+    if (undoable) checkpoint("compose " + facs::formatFacs(expression));
     composed = std::move(expression);
     reevaluate(live);
 }
@@ -130,6 +137,59 @@ void SuiteState::compose(facs::Expression expression, bool live) {
 void SuiteState::reevaluate(bool live) {
     evaluation = facs::evaluate(composed, library, use_rules ? &data.rules : nullptr, mixer);
     if (live) setActivations(facs::toRigOrder(evaluation->muscles, model.rig));
+}
+
+}  // namespace facsimile::ui
+
+namespace facsimile::ui {
+
+SuiteState::Snapshot SuiteState::snapshot(std::string what) const {
+    return Snapshot{std::move(what), activations, library, library_dirty, composed};
+}
+
+void SuiteState::restore(const Snapshot& s) {
+    activations = s.activations;
+    library = s.library;
+    library_dirty = s.library_dirty;
+    composed = s.composed;
+    ++pose_version;
+    evaluation = facs::evaluate(composed, library, use_rules ? &data.rules : nullptr, mixer);
+}
+
+void SuiteState::checkpoint(std::string what) {
+    undo_.push_back(snapshot(std::move(what)));
+    if (undo_.size() > kUndoDepth) undo_.erase(undo_.begin());
+    redo_.clear();
+}
+
+bool SuiteState::undo() {
+    if (undo_.empty()) return false;
+    Snapshot target = std::move(undo_.back());
+    undo_.pop_back();
+    redo_.push_back(snapshot(target.what));
+    restore(target);
+    setStatus("Undid " + target.what);
+    return true;
+}
+
+bool SuiteState::redo() {
+    if (redo_.empty()) return false;
+    Snapshot target = std::move(redo_.back());
+    redo_.pop_back();
+    undo_.push_back(snapshot(target.what));
+    restore(target);
+    setStatus("Redid " + target.what);
+    return true;
+}
+
+const std::string& SuiteState::undoLabel() const {
+    static const std::string none;
+    return undo_.empty() ? none : undo_.back().what;
+}
+
+const std::string& SuiteState::redoLabel() const {
+    static const std::string none;
+    return redo_.empty() ? none : redo_.back().what;
 }
 
 }  // namespace facsimile::ui

@@ -5,6 +5,7 @@
 // headless ImGui context.
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -42,6 +43,10 @@ struct SuiteState {
     render::OrbitCamera camera;
     bool symmetry_lock = true;
 
+    /// Set by the stream panels: Space plays or pauses; the status bar's connection summary.
+    std::function<void()> toggle_playback;
+    std::function<std::string()> connection_summary;
+
     std::string status;  ///< last message for the status bar (saves, errors)
     bool status_is_error = false;
 
@@ -64,13 +69,37 @@ struct SuiteState {
     /// Shows one library entry on the face at `intensity`.
     void previewUnit(const facs::AuKey& key, float intensity);
 
-    /// Replaces the composed expression and, when `live`, shows it on the face.
-    void compose(facs::Expression expression, bool live = true);
+    /// Replaces the composed expression and, when `live`, shows it on the face; `undoable` makes
+    /// it an undo step of its own (a text field typing letter by letter checkpoints once instead).
+    void compose(facs::Expression expression, bool live = true, bool undoable = true);
     /// Re-evaluates the composed expression (after a mixer, rules or library change).
     void reevaluate(bool live = true);
 
     /// The current sliders as channel name -> value, zeros left out.
     std::map<std::string, float> slidersByName() const;
+
+    // Undo and redo over what the user edits: the sliders, the AU library and the composition.
+    /// Remembers the current state under `what` before an edit; clears the redo list.
+    void checkpoint(std::string what);
+    bool undo();
+    bool redo();
+    bool canUndo() const { return !undo_.empty(); }
+    bool canRedo() const { return !redo_.empty(); }
+    const std::string& undoLabel() const;
+    const std::string& redoLabel() const;
+
+private:
+    struct Snapshot {
+        std::string what;
+        std::vector<float> activations;
+        facs::AuLibrary library;
+        bool library_dirty = false;
+        facs::Expression composed;
+    };
+    Snapshot snapshot(std::string what) const;
+    void restore(const Snapshot& snapshot);
+    std::vector<Snapshot> undo_, redo_;
+    static constexpr std::size_t kUndoDepth = 200;
 };
 
 }  // namespace facsimile::ui

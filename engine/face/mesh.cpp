@@ -1,7 +1,10 @@
 #include "face/mesh.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstdio>
+#include <cstring>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -181,6 +184,66 @@ void computeNormals(std::span<const glm::vec3> positions, std::span<const glm::u
     for (auto& n : normals) {
         float len = glm::length(n);
         n = len > 1e-12f ? n / len : glm::vec3(0, 0, 1);
+    }
+}
+
+}  // namespace facsimile::face
+
+namespace facsimile::face {
+
+void writeObj(const std::filesystem::path& path, const Mesh& mesh, std::span<const glm::vec3> positions,
+              std::span<const glm::vec3> normals) {
+    if (positions.size() != mesh.vertexCount() || normals.size() != mesh.vertexCount()) {
+        throw MeshError(path.string() + ": the pose does not match the mesh");
+    }
+    std::ostringstream out;
+    out << "# facsimile face export: " << mesh.vertexCount() << " vertices, " << mesh.triangles.size()
+        << " triangles, cm, +y up, the face looks toward +z\n";
+    char line[160];
+    for (const auto& p : positions) {
+        std::snprintf(line, sizeof line, "v %.5f %.5f %.5f\n", static_cast<double>(p.x), static_cast<double>(p.y),
+                      static_cast<double>(p.z));
+        out << line;
+    }
+    for (const auto& uv : mesh.uvs) {
+        std::snprintf(line, sizeof line, "vt %.6f %.6f\n", static_cast<double>(std::max(uv.x, 0.0f)),
+                      static_cast<double>(1.0f - std::max(uv.y, 0.0f)));
+        out << line;
+    }
+    for (const auto& n : normals) {
+        std::snprintf(line, sizeof line, "vn %.4f %.4f %.4f\n", static_cast<double>(n.x), static_cast<double>(n.y),
+                      static_cast<double>(n.z));
+        out << line;
+    }
+    for (const auto& part : mesh.parts) {
+        out << "g " << part.name << "\n";
+        for (auto t : part.triangles) {
+            const auto& tri = mesh.triangles[t];
+            out << "f";
+            for (int k = 0; k < 3; ++k) {
+                auto i = tri[k] + 1;
+                out << ' ' << i << '/' << i << '/' << i;
+            }
+            out << "\n";
+        }
+    }
+    std::filesystem::path temporary = path;
+    temporary += ".tmp";
+    {
+        std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
+        if (!file) throw MeshError(path.string() + ": cannot write: " + std::strerror(errno));
+        file << out.str();
+        file.close();
+        if (!file) {
+            std::filesystem::remove(temporary);
+            throw MeshError(path.string() + ": writing failed (disk full?)");
+        }
+    }
+    std::error_code error;
+    std::filesystem::rename(temporary, path, error);
+    if (error) {
+        std::filesystem::remove(temporary);
+        throw MeshError(path.string() + ": cannot replace the file: " + error.message());
     }
 }
 

@@ -50,3 +50,12 @@ void computeNormals(std::span<const glm::vec3> positions, std::span<const glm::u
                     std::span<glm::vec3> normals);
 
 }  // namespace facsimile::face
+
+namespace facsimile::face {
+
+/// Writes a deformed face as Wavefront OBJ (positions, skin UVs, normals, one group per part),
+/// atomically. Throws MeshError naming the file and the reason.
+void writeObj(const std::filesystem::path& path, const Mesh& mesh, std::span<const glm::vec3> positions,
+              std::span<const glm::vec3> normals);
+
+}  // namespace facsimile::face

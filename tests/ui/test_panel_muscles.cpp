@@ -4,7 +4,7 @@
 #include <doctest/doctest.h>
 
 #include "face/face_model.hpp"
-#include "ui/imgui_harness.hpp"
+#include "ui/muscles_driver.hpp"
 #include "ui/panel_muscles.hpp"
 #include "ui/suite_state.hpp"
 
@@ -17,32 +17,15 @@ const face::FaceModel& shippedFace() {
     return model;
 }
 
-// Sweeps clicks down the left slider column until a channel changes; returns its index or -1.
-// A click that changed nothing is repeated, which reopens a group header it may have closed.
-int clickFirstSlider(test::ImGuiHarness& ui, ui::SuiteState& state, ui::MusclesPanel& panel, float x) {
-    auto body = [&] { panel.draw(state); };
-    ui.frame(body);
-    for (float y = 40; y < 700; y += 4) {
-        std::uint64_t before = state.pose_version;
-        ui.click(ImVec2(x, y), body);
-        if (state.pose_version != before) {
-            for (std::size_t c = 0; c < state.activations.size(); ++c) {
-                if (state.activations[c] != 0.0f) return static_cast<int>(c);
-            }
-        }
-        ui.click(ImVec2(x, y), body);
-    }
-    return -1;
-}
-
 }  // namespace
 
 TEST_CASE("clicking a muscle slider sets it and, with the symmetry lock, its mirror") {
     test::ImGuiHarness ui(ImVec2(420, 800));
     ui::SuiteState state(shippedFace(), facs::ShippedData::load());
     ui::MusclesPanel panel;
-    int channel = clickFirstSlider(ui, state, panel, 230);
-    REQUIRE(channel >= 0);
+    auto hit = test::clickFirstSlider(ui, state, panel, 230);
+    REQUIRE(hit);
+    int channel = hit->channel;
     const auto& rig = shippedFace().rig;
     CHECK(rig.channel(static_cast<std::size_t>(channel)).name == "Left_Zygomatic_Major");
     float value = state.activations[static_cast<std::size_t>(channel)];
@@ -55,8 +38,9 @@ TEST_CASE("without the symmetry lock only the slider clicked moves") {
     ui::SuiteState state(shippedFace(), facs::ShippedData::load());
     state.symmetry_lock = false;
     ui::MusclesPanel panel;
-    int channel = clickFirstSlider(ui, state, panel, 230);
-    REQUIRE(channel >= 0);
+    auto hit = test::clickFirstSlider(ui, state, panel, 230);
+    REQUIRE(hit);
+    int channel = hit->channel;
     const auto& rig = shippedFace().rig;
     CHECK(state.activations[*rig.channelIndex("Right_Zygomatic_Major")] == 0.0f);
     CHECK(state.activations[static_cast<std::size_t>(channel)] > 0.0f);
