@@ -41,6 +41,9 @@ set(FACSIMILE_EXE $<TARGET_FILE:facsimile>)
 set(EXPECT_FAILURE ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
 add_test(NAME "app: the suite opens, draws frames and saves a screenshot"
          COMMAND ${FACSIMILE_EXE} --quit-after-frames 3 --screenshot ${CMAKE_CURRENT_BINARY_DIR}/suite-smoke.png)
+# The suite keeps its settings in the user's configuration folder; tests get their own.
+set_tests_properties("app: the suite opens, draws frames and saves a screenshot" PROPERTIES
+                     ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config")
 add_test(NAME "app: render draws the neutral face"
          COMMAND ${FACSIMILE_EXE} render -o ${CMAKE_CURRENT_BINARY_DIR}/neutral.png --size 320x240)
 add_test(NAME "app: render with muscles, a view and overlays"

@@ -104,8 +104,7 @@ int runSuite(const SuiteOptions& options) {
     LoadedSettings loaded = loadSettings(settings_file);
     if (!loaded.problem.empty()) std::fprintf(stderr, "facsimile: %s\n", loaded.problem.c_str());
     bool scripted = options.quit_after_frames > 0;
-    int width = scripted ? options.width : loaded.settings.window_width;
-    int height = scripted ? options.height : loaded.settings.window_height;
+    int width = loaded.settings.window_width, height = loaded.settings.window_height;
 
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
@@ -137,9 +136,7 @@ int runSuite(const SuiteOptions& options) {
         Shell shell(state, makePanels(),
                     ShellHooks{[window] { glfwSetWindowShouldClose(window, GLFW_TRUE); },
                                [&ui_scale](float s) { ui_scale.apply(s); }, [&ui_scale] { return ui_scale.scale(); }});
-        // Scripted runs (smoke tests, screenshots) use the default layout, so they look the same
-        // on every machine.
-        if (!scripted) shell.applySettings(loaded.settings);
+        shell.applySettings(loaded.settings);
         if (!loaded.problem.empty()) state.setStatus(loaded.problem, true);
         if (std::filesystem::exists(facs::defaultLibraryPath())) {
             state.openLibrary(facs::defaultLibraryPath());
@@ -183,14 +180,12 @@ int runSuite(const SuiteOptions& options) {
             }
             glfwSwapBuffers(window);
         }
-        if (!scripted) {
-            Settings settings = shell.captureSettings();
-            glfwGetWindowSize(window, &settings.window_width, &settings.window_height);
-            try {
-                saveSettings(settings_file, settings);
-            } catch (const std::exception& e) {
-                std::fprintf(stderr, "facsimile: the settings were not saved: %s\n", e.what());
-            }
+        Settings settings = shell.captureSettings();
+        glfwGetWindowSize(window, &settings.window_width, &settings.window_height);
+        try {
+            saveSettings(settings_file, settings);
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "facsimile: the settings were not saved: %s\n", e.what());
         }
     }
     ImGui_ImplOpenGL3_Shutdown();

@@ -10,8 +10,6 @@ struct SuiteOptions {
     int quit_after_frames = -1;  ///< > 0: draw this many frames, then exit (smoke tests)
     std::string screenshot;      ///< with quit_after_frames: save the whole window here first
     std::string expression;      ///< compose this expression (name or AUs) on start
-    int width = 1600;
-    int height = 1000;
 };
 
 /// Returns the process exit code: 0 on a normal close, 1 when no window can be opened (the
