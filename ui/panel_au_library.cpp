@@ -65,9 +65,10 @@ void AuLibraryPanel::drawRecordRow(SuiteState& state) {
     ImGui::TextUnformatted("AU");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(ImGui::GetFontSize() * 5);
-    ImGui::InputText("##record-key", record_key, sizeof record_key);
+    ImGui::InputTextWithHint("##record-key", "code", record_key, sizeof record_key);
     std::string reason;
     auto key = facs::AuKey::parse(record_key, &reason);
+    if (record_key[0] == '\0') reason = "type an AU code (1-64) or a combination such as 1+4, or pick a row";
     ImGui::SameLine();
     bool exists = key && state.library.contains(*key);
     if (!key) ImGui::BeginDisabled();
@@ -79,7 +80,8 @@ void AuLibraryPanel::drawRecordRow(SuiteState& state) {
         ImGui::SameLine();
         ImGui::TextDisabled("%s", state.data.catalogue.nameOf(*key).c_str());
     } else {
-        ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s", reason.c_str());
+        ImVec4 colour = record_key[0] ? ImVec4(1.0f, 0.45f, 0.4f, 1.0f) : ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled);
+        ImGui::TextColored(colour, "%s", reason.c_str());
     }
     ImGui::SetNextItemWidth(ImGui::GetFontSize() * 10);
     ImGui::SliderFloat("preview intensity", &preview_intensity, 0.0f, 1.0f, "%.2f");

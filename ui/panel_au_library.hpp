@@ -13,8 +13,9 @@ public:
     const char* title() const override { return "AU Library"; }
     void draw(SuiteState& state) override;
 
-    /// The AU the record button acts on, as typed ("12", "1+4").
-    char record_key[32] = "12";
+    /// The AU the record button acts on, as typed ("12", "1+4"). Starts empty so a first click
+    /// cannot overwrite a calibrated AU by accident.
+    char record_key[32] = "";
     float preview_intensity = 1.0f;
     bool show_uncalibrated = true;
 
