@@ -6,7 +6,7 @@ BUILD_TYPE ?= RelWithDebInfo
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test clean format
+.PHONY: all deps configure build run test test-tsan clean format
 
 all: build
 
@@ -32,9 +32,21 @@ run: build
 
 test: build
 	cd $(BUILD_DIR) && xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS)
+	$(MAKE) test-tsan
+
+# The stream tests (threads and sockets) once more under ThreadSanitizer, in a build of their own
+# that compiles only what test_stream needs.
+TSAN_DIR ?= build-tsan
+
+$(TSAN_DIR)/CMakeCache.txt:
+	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread
+
+test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
+	cmake --build $(TSAN_DIR) --target test_stream -j $(JOBS)
+	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_stream
 
 format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR)
+	rm -rf $(BUILD_DIR) $(TSAN_DIR)

@@ -19,6 +19,8 @@ public:
 
 void addRenderCommand(CLI::App& app);
 void addRigCommand(CLI::App& app);
+void addServeCommand(CLI::App& app);
+void addPlayCommand(CLI::App& app);
 void addBlendCommand(CLI::App& app);
 void addMixCommand(CLI::App& app);
 

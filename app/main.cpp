@@ -19,8 +19,11 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
     app.add_option("--screenshot", suite.screenshot, "with --quit-after-frames: save the whole window as PNG");
     app.add_option("--expression", suite.expression, "open the suite composing this expression (a name or AUs)");
+    app.add_flag("--stream", suite.stream, "open the suite playing the local demo stream (START on the Network panel)");
     facsimile::app::addRenderCommand(app);
     facsimile::app::addRigCommand(app);
+    facsimile::app::addServeCommand(app);
+    facsimile::app::addPlayCommand(app);
     facsimile::app::addBlendCommand(app);
     facsimile::app::addMixCommand(app);
     try {

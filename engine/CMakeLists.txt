@@ -16,7 +16,9 @@ endfunction()
 facsimile_layer(facsimile_face face glm::glm nlohmann_json::nlohmann_json)
 target_compile_definitions(facsimile_face PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${FACSIMILE_DATA_DIR}")
 facsimile_layer(facsimile_facs facs facsimile_face)
+# Networking: standalone asio (Debian libasio-dev, header-only), without Boost.
 facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads)
+target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
 
 add_library(facsimile_core INTERFACE)
 target_link_libraries(facsimile_core INTERFACE facsimile_face facsimile_facs facsimile_stream)

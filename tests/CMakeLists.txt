@@ -83,3 +83,23 @@ add_test(NAME "app: render a batch of stimuli with a contact sheet"
                  --out-dir ${CMAKE_CURRENT_BINARY_DIR}/batch --size 160x120)
 set_tests_properties("app: render a batch of stimuli with a contact sheet" PROPERTIES
                      PASS_REGULAR_EXPRESSION "contact_sheet.png \\(7 stimuli\\)")
+add_test(NAME "app: serve and play the six basic expressions end to end"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --speed 20)
+set_tests_properties("app: serve and play the six basic expressions end to end" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "\"packets_played\": 7")
+if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
+  add_test(NAME "app: serve and play the real OpenFace clip end to end"
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
+                   ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv --speed 40)
+  set_tests_properties("app: serve and play the real OpenFace clip end to end" PROPERTIES
+                       PASS_REGULAR_EXPRESSION "\"packets_played\": 490")
+endif()
+add_test(NAME "app: play says when it cannot connect"
+         COMMAND ${EXPECT_FAILURE} "cannot connect to 127.0.0.1:1" ${FACSIMILE_EXE} play 1)
+add_test(NAME "app: play checks the Figure 4 fields"
+         COMMAND ${EXPECT_FAILURE} "Player Buffer Size 20 is larger than Buffer Size 10"
+                 ${FACSIMILE_EXE} play 9999 --buffer 10 --player-buffer 20)
+add_test(NAME "app: serve refuses a script line that is not FACS"
+         COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} serve
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_script.txt --port 0)

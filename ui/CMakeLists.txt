@@ -3,4 +3,4 @@
 file(GLOB UI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(facsimile_ui STATIC ${UI_SOURCES})
 target_include_directories(facsimile_ui PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(facsimile_ui PUBLIC facsimile_render facsimile_facs PkgConfig::IMGUI PkgConfig::GLFW)
+target_link_libraries(facsimile_ui PUBLIC facsimile_render facsimile_core PkgConfig::IMGUI PkgConfig::GLFW)

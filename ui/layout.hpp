@@ -23,7 +23,7 @@ struct Rect {
 struct LayoutState {
     float left_width = 380;
     float right_width = 400;
-    float bottom_height = 250;
+    float bottom_height = 300;
     friend bool operator==(const LayoutState&, const LayoutState&) = default;
 };
 

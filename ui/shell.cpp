@@ -158,6 +158,7 @@ void Shell::saveLibrary() {
 
 void Shell::frame() {
     drawn_in_.clear();
+    if (hooks_.before_frame) hooks_.before_frame();
     handleShortcuts();
     drawMenuBar();
     drawQuitGuard();

@@ -22,6 +22,7 @@ struct ShellHooks {
     std::function<void()> quit;                   ///< close the window
     std::function<void(float)> set_ui_scale;      ///< rebuild fonts at this scale
     std::function<float()> ui_scale;              ///< the scale in use
+    std::function<void()> before_frame;           ///< e.g. advance the remote player
 };
 
 class Shell {

@@ -14,12 +14,15 @@
 #include "face/face_model.hpp"
 #include "render/image_io.hpp"
 #include "ui/panel_au_library.hpp"
+#include "ui/panel_buffers.hpp"
+#include "ui/panel_network.hpp"
 #include "ui/panel_composer.hpp"
 #include "ui/panel_inspector.hpp"
 #include "ui/panel_muscles.hpp"
 #include "ui/panel_viewport.hpp"
 #include "ui/settings.hpp"
 #include "ui/shell.hpp"
+#include "ui/stream_session.hpp"
 #include "ui/suite_state.hpp"
 
 namespace facsimile::ui {
@@ -55,7 +58,7 @@ private:
     float scale_ = 1.0f;
 };
 
-std::vector<std::unique_ptr<Panel>> makePanels() {
+std::vector<std::unique_ptr<Panel>> makePanels(StreamSession& stream) {
     // One explicit list: the order here is the order of tabs in a zone and of the View menu.
     std::vector<std::unique_ptr<Panel>> panels;
     panels.push_back(std::make_unique<MusclesPanel>());
@@ -63,6 +66,8 @@ std::vector<std::unique_ptr<Panel>> makePanels() {
     panels.push_back(std::make_unique<ViewportPanel>());
     panels.push_back(std::make_unique<ComposerPanel>());
     panels.push_back(std::make_unique<InspectorPanel>());
+    panels.push_back(std::make_unique<NetworkPanel>(stream));
+    panels.push_back(std::make_unique<BuffersPanel>(stream));
     return panels;
 }
 
@@ -133,9 +138,13 @@ int runSuite(const SuiteOptions& options) {
     int exit_code = 0;
     {
         SuiteState state(model, facs::ShippedData::load());
-        Shell shell(state, makePanels(),
+        StreamSession stream;
+        state.toggle_playback = [&stream] { stream.togglePause(); };
+        state.connection_summary = [&stream] { return stream.summary(); };
+        Shell shell(state, makePanels(stream),
                     ShellHooks{[window] { glfwSetWindowShouldClose(window, GLFW_TRUE); },
-                               [&ui_scale](float s) { ui_scale.apply(s); }, [&ui_scale] { return ui_scale.scale(); }});
+                               [&ui_scale](float s) { ui_scale.apply(s); }, [&ui_scale] { return ui_scale.scale(); },
+                               [&stream, &state] { stream.update(state); }});
         shell.applySettings(loaded.settings);
         if (!loaded.problem.empty()) state.setStatus(loaded.problem, true);
         if (std::filesystem::exists(facs::defaultLibraryPath())) {
@@ -144,6 +153,7 @@ int runSuite(const SuiteOptions& options) {
             state.library_path = facs::defaultLibraryPath();
             state.setStatus("No AU library yet: record AUs from the sliders and save");
         }
+        if (options.stream) stream.start(state);
         if (!options.expression.empty()) {
             try {
                 state.compose(state.data.expressions.resolve(options.expression));
@@ -180,6 +190,7 @@ int runSuite(const SuiteOptions& options) {
             }
             glfwSwapBuffers(window);
         }
+        stream.stop();
         Settings settings = shell.captureSettings();
         glfwGetWindowSize(window, &settings.window_width, &settings.window_height);
         try {

@@ -10,6 +10,7 @@ struct SuiteOptions {
     int quit_after_frames = -1;  ///< > 0: draw this many frames, then exit (smoke tests)
     std::string screenshot;      ///< with quit_after_frames: save the whole window here first
     std::string expression;      ///< compose this expression (name or AUs) on start
+    bool stream = false;         ///< press START on the Network panel at once (demo server)
 };
 
 /// Returns the process exit code: 0 on a normal close, 1 when no window can be opened (the

@@ -13,7 +13,7 @@ TEST_CASE("zones tile the work area around the viewport") {
     CHECK(l.right == Rect{1600 - 400, 20, 400, 960});
     CHECK(l.centre.x == 380 + kSplitterThickness);
     CHECK(l.centre.x + l.centre.width + kSplitterThickness == l.right.x);
-    CHECK(l.bottom.height == 250);
+    CHECK(l.bottom.height == 300);
     CHECK(l.bottom.y + l.bottom.height == work.y + work.height);
     CHECK(l.centre.height + kSplitterThickness + l.bottom.height == work.height);
     CHECK(l.bottom.x == l.centre.x);

@@ -1,7 +1,10 @@
 // The AU Library panel in a headless ImGui context: a user sets the sliders, records them as an
 // AU with the panel's button, and saves the library with the Save button.
 
+#include <cstdint>
 #include <cstring>
+
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 
@@ -21,8 +24,11 @@ const face::FaceModel& shippedFace() {
     return model;
 }
 
+// One folder per test case: ctest runs test cases of this file in parallel processes.
 struct TempDir {
-    std::filesystem::path path = std::filesystem::temp_directory_path() / "facsimile-ui-library-test";
+    std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                 ("facsimile-ui-library-" + std::to_string(::getpid()) + "-" +
+                                  std::to_string(reinterpret_cast<std::uintptr_t>(this)));
     TempDir() {
         std::filesystem::remove_all(path);
         std::filesystem::create_directories(path);

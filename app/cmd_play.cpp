@@ -1,0 +1,314 @@
+// `facsimile play`: the remote player without a window. Connects to an AU stream server, plays
+// the stream on the face (deformation only, or rendered to PNG frames with --frames), prints the
+// Table 5 statistics at the end of transmission and exits 0; exits non-zero, after playing what
+// it received, when the connection fails or dies.
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "arguments.hpp"
+#include "commands.hpp"
+#include "face/data_paths.hpp"
+#include "face/face_model.hpp"
+#include "facs/atomic_file.hpp"
+#include "facs/blender.hpp"
+#include "facs/channel_set.hpp"
+#include "facs/expressions.hpp"
+#include "facs/library.hpp"
+#include "render/offscreen_renderer.hpp"
+#include "stream/clock.hpp"
+#include "stream/player.hpp"
+#include "stream/protocol.hpp"
+
+namespace facsimile::app {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void onInterrupt(int) {
+    g_interrupted.store(true);
+}
+
+struct PlayArguments {
+    std::string address;
+    stream::PlayerSettings settings;
+    std::string mixer = "average";
+    std::string library;
+    std::string rules_file;
+    std::string stats;
+    std::string frames;
+    std::string size = "640x480";
+    int fps = 60;
+    bool verbose = false;
+};
+
+/// The command-line flag of each Figure 4 field, for messages.
+std::string flagOf(const std::string& field) {
+    if (field == "Buffer Size") return "--buffer";
+    if (field == "Player Buffer Size") return "--player-buffer";
+    if (field == "Player Speed") return "--speed";
+    if (field == "Server Buffer Threshold") return "--threshold";
+    if (field == "Use Co-Occurrence Rules") return "--rules";
+    return "";
+}
+
+stream::PlayerResources loadResources(const PlayArguments& args, const face::FaceModel& model) {
+    stream::PlayerResources resources;
+    const std::filesystem::path data = face::dataDirectory();
+    const std::filesystem::path library_path =
+        args.library.empty() ? data / "au_library.json" : std::filesystem::path(args.library);
+    if (!std::filesystem::exists(library_path))
+        throw CommandError("no AU library at " + library_path.string() +
+                           ": calibrate one in the suite, or pass --library FILE");
+    try {
+        resources.library = facs::AuLibrary::load(library_path, facs::fromRig(model.rig));
+        if (args.settings.use_rules)
+            resources.rules = facs::Blender::load(args.rules_file.empty()
+                                                      ? data / "facs" / "cooccurrence.json"
+                                                      : std::filesystem::path(args.rules_file));
+        if (const auto names = data / "expressions.json"; std::filesystem::exists(names))
+            resources.names = facs::ExpressionSet::load(names);
+    } catch (const facs::FacsDataError& error) {
+        throw CommandError(error.what());
+    }
+    return resources;
+}
+
+/// Prints log entries not printed yet: errors and connection events always, packets with -v.
+void printNewLog(const stream::PlayerSnapshot& snapshot, std::uint64_t& printed, bool verbose) {
+    const std::uint64_t first = snapshot.log_dropped;
+    if (printed < first) printed = first;
+    for (std::uint64_t i = printed - first; i < snapshot.log.size(); ++i) {
+        const stream::LogEntry& entry = snapshot.log[i];
+        // Flow control ({-1}, {-3}, {-4}) is news; an acknowledgement per packet is not.
+        const bool always = entry.kind == stream::LogKind::Error ||
+                            entry.kind == stream::LogKind::Info ||
+                            (entry.kind == stream::LogKind::Control &&
+                             entry.direction == stream::LogDirection::Sent && entry.text != "{1}");
+        if (!always && !verbose) continue;
+        const char* arrow = entry.direction == stream::LogDirection::Received ? "<- "
+                            : entry.direction == stream::LogDirection::Sent   ? "-> "
+                                                                              : "";
+        std::fprintf(entry.kind == stream::LogKind::Error ? stderr : stdout, "%9.3f  %s%s\n",
+                     entry.seconds, arrow, entry.text.c_str());
+    }
+    printed = first + snapshot.log.size();
+    std::fflush(stdout);
+}
+
+void printSummary(const stream::PlayerSnapshot& s, const stream::PlayerSettings& settings) {
+    const stream::SessionCounters& c = s.counters;
+    std::printf("\n%s: %s after %.2f s; played %zu of %zu packets received", s.server.c_str(),
+                std::string(stream::connectionStateName(s.connection)).c_str(), s.seconds,
+                c.packets_played, c.packets_received);
+    if (c.packets_discarded) std::printf(" (%zu discarded by the stop)", c.packets_discarded);
+    std::printf(
+        "\n  %zu rejected, %zu errors, %zu pauses, %zu resumes; %llu bytes received, "
+        "%llu sent\n",
+        c.packets_rejected, c.errors, c.pauses, c.resumes,
+        static_cast<unsigned long long>(c.bytes_received),
+        static_cast<unsigned long long>(c.bytes_sent));
+    if (s.expressions.empty()) return;
+    std::printf("\n  %-24s %-10s %5s %6s %12s %13s %10s %11s\n", "expression", "name", "n", "bytes",
+                "receive (s)", "playback (s)", "bit/s", "% of link");
+    std::size_t shown = 0;
+    for (const stream::ExpressionStats& row : s.expressions) {
+        if (++shown > 40) {
+            std::printf("  ... %zu more rows (see --stats)\n", s.expressions.size() - 40);
+            break;
+        }
+        const double bps = row.bandwidthBitsPerSecond();
+        std::printf("  %-24s %-10s %5zu %6.1f %12.6f %13.4f %10.1f %11.6f\n",
+                    row.expression.size() > 24 ? (row.expression.substr(0, 21) + "...").c_str()
+                                               : row.expression.c_str(),
+                    row.name.c_str(), row.played, row.bytesPerPacket(), row.meanReceiveSeconds(),
+                    row.meanPlaybackSeconds(), bps,
+                    stream::bandwidthPercent(bps, settings.link_bits_per_second));
+    }
+    std::printf("  (bandwidth as a share of a %.0f Mbit/s link)\n",
+                settings.link_bits_per_second / 1e6);
+}
+
+void runPlay(PlayArguments& args) {
+    stream::HostPort address;
+    try {
+        address = stream::parseHostPort(args.address);
+    } catch (const std::invalid_argument& error) {
+        throw CommandError(std::string("play: ") + error.what());
+    }
+    args.settings.host = address.host;
+    args.settings.port = address.port;
+    const std::optional<facs::MixerKind> mixer = facs::parseMixerKind(args.mixer);
+    if (!mixer) throw CommandError("--mixer '" + args.mixer + "': expected average or maximum");
+    args.settings.mixer = *mixer;
+    if (args.fps < 1 || args.fps > 1000)
+        throw CommandError("--fps " + std::to_string(args.fps) + " is outside 1..1000");
+    if (const auto problems = stream::validate(args.settings); !problems.empty()) {
+        std::string message;
+        for (const stream::SettingsProblem& problem : problems) {
+            const std::string flag = flagOf(problem.field);
+            message += (message.empty() ? "" : "; ") + problem.message +
+                       (flag.empty() ? "" : " (" + flag + ")");
+        }
+        throw CommandError(message);
+    }
+    // Parsed even without --frames, so a bad --size is reported before connecting.
+    const ImageSize size = parseImageSize(args.size);
+
+    face::FaceModel model = face::FaceModel::loadDefault();
+    stream::PlayerResources resources = loadResources(args, model);
+
+    std::unique_ptr<render::OffscreenRenderer> renderer;
+    std::filesystem::path frames_dir;
+    if (!args.frames.empty()) {
+        frames_dir = args.frames;
+        std::error_code ec;
+        std::filesystem::create_directories(frames_dir, ec);
+        if (ec)
+            throw CommandError("--frames " + args.frames + ": cannot create it: " + ec.message());
+        renderer = std::make_unique<render::OffscreenRenderer>(model);
+    }
+
+    // Frames on disk form an animation at --fps, so their clock advances one frame per image
+    // whatever rendering costs; live (headless) playback follows the steady clock.
+    stream::SteadyClock steady;
+    stream::ManualClock video;
+    const stream::Clock& clock = renderer ? static_cast<const stream::Clock&>(video) : steady;
+    const auto frame_step = std::chrono::duration_cast<stream::Clock::duration>(
+        std::chrono::duration<double>(1.0 / args.fps));
+
+    stream::Player player(args.settings, std::move(resources), clock);
+    g_interrupted = false;
+    auto previous_int = std::signal(SIGINT, onInterrupt);
+    auto previous_term = std::signal(SIGTERM, onInterrupt);
+    struct RestoreSignals {
+        decltype(previous_int) int_handler;
+        decltype(previous_term) term_handler;
+        ~RestoreSignals() {
+            std::signal(SIGINT, int_handler);
+            std::signal(SIGTERM, term_handler);
+        }
+    } restore{previous_int, previous_term};
+
+    player.start();
+    std::vector<glm::vec3> positions, normals;
+    std::uint64_t printed = 0;
+    std::size_t frame_index = 0;
+    auto next_tick = std::chrono::steady_clock::now();
+    auto next_report = next_tick;
+    bool interrupted = false;
+    while (true) {
+        if (g_interrupted && !interrupted) {
+            interrupted = true;
+            player.stop();
+        }
+        const stream::PlaybackFrame& frame = player.update();
+        if (renderer) {
+            // Render only while something is playing: waiting for the network must not put
+            // still frames into the animation.
+            if (frame.current_frame_state == 0 && frame.reached.empty()) {
+                if (player.finished()) break;
+                const stream::PlayerSnapshot snapshot = player.snapshot();
+                printNewLog(snapshot, printed, args.verbose);
+                if (snapshot.playout_fill == 0)
+                    player.waitForChange(snapshot.version, std::chrono::milliseconds(100));
+                continue;
+            }
+            render::Image image = renderer->render(
+                frame.activations, render::OrbitCamera::preset(render::ViewPreset::Front),
+                render::RenderOptions{}, size.width, size.height);
+            char name[32];
+            std::snprintf(name, sizeof name, "frame_%06zu.png", frame_index++);
+            render::writePng(frames_dir / name, image);
+            video.advance(frame_step);
+        } else {
+            model.deform(frame.activations, positions, normals);
+            next_tick += frame_step;
+            std::this_thread::sleep_until(next_tick);
+        }
+        if (std::chrono::steady_clock::now() >= next_report) {
+            printNewLog(player.snapshot(), printed, args.verbose);
+            next_report = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
+        }
+        if (player.finished()) break;
+    }
+    const stream::PlayerSnapshot snapshot = player.snapshot();
+    printNewLog(snapshot, printed, args.verbose);
+    printSummary(snapshot, args.settings);
+    if (renderer)
+        std::printf("  wrote %zu frames (%dx%d, %d fps) to %s\n", frame_index, size.width,
+                    size.height, args.fps, frames_dir.string().c_str());
+    if (!args.stats.empty()) {
+        try {
+            facs::writeFileAtomically(args.stats, stream::statisticsJson(snapshot, args.settings));
+        } catch (const facs::FileWriteError& error) {
+            throw CommandError(std::string("--stats: ") + error.what());
+        }
+        std::printf("  statistics written to %s\n", args.stats.c_str());
+    }
+    std::fflush(stdout);
+    if (interrupted) throw CommandError("interrupted: stopped the stream");
+    if (snapshot.connection != stream::ConnectionState::Ended)
+        throw CommandError("the stream from " + snapshot.server + " did not end normally: " +
+                           (snapshot.last_error.empty()
+                                ? std::string(stream::connectionStateName(snapshot.connection))
+                                : snapshot.last_error));
+}
+
+}  // namespace
+
+void addPlayCommand(CLI::App& app) {
+    auto args = std::make_shared<PlayArguments>();
+    auto* command = app.add_subcommand(
+        "play",
+        "Play an AU stream from a server without a window: deformation only, or PNG frames "
+        "with --frames; prints the Table 5 statistics at the end");
+    command
+        ->add_option("ADDRESS", args->address,
+                     "[HOST:]PORT of the server, e.g. 9999 or 10.0.0.2:9999")
+        ->required();
+    command
+        ->add_option("--buffer", args->settings.buffer_size,
+                     "Buffer Size: Receiver capacity in packets")
+        ->capture_default_str();
+    command
+        ->add_option("--player-buffer", args->settings.player_buffer_size,
+                     "Player Buffer Size: Playout capacity in packets (<= --buffer)")
+        ->capture_default_str();
+    command
+        ->add_option("--speed", args->settings.speed_ms,
+                     "Player Speed: ms per key-frame transition, 1-1000")
+        ->capture_default_str();
+    command
+        ->add_option("--threshold", args->settings.threshold_percent,
+                     "Server Buffer Threshold: resume when the Receiver has drained to this "
+                     "percent, 1-100")
+        ->capture_default_str();
+    command->add_flag("--rules,!--no-rules", args->settings.use_rules,
+                      "apply the co-occurrence rules (AU Blender); on by default");
+    command->add_option("--mixer", args->mixer, "AU Mixer: average or maximum")
+        ->capture_default_str();
+    command->add_option("--library", args->library,
+                        "AU library (default: the shipped au_library.json)");
+    command->add_option("--rules-file", args->rules_file,
+                        "co-occurrence rules (default: the shipped facs/cooccurrence.json)");
+    command->add_option("--stats", args->stats, "write the session and Table 5 statistics as JSON");
+    command->add_option("--frames", args->frames,
+                        "write every rendered frame as PNG into this folder");
+    command->add_option("--size", args->size, "frame size WIDTHxHEIGHT for --frames")
+        ->capture_default_str();
+    command->add_option("--fps", args->fps, "update rate; with --frames the animation's frame rate")
+        ->capture_default_str();
+    command->add_flag("-v,--verbose", args->verbose, "print every packet as it arrives");
+    command->callback([args] { runPlay(*args); });
+}
+
+}  // namespace facsimile::app

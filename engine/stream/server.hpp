@@ -1,0 +1,101 @@
+#pragma once
+// The AU stream server: serves one StreamSource to any number of TCP clients, each with its own
+// position and flow control (docs/protocol.md).
+//
+// Per client: at most `window` packets unacknowledged (1 = the paper's stop and wait); {-1}
+// pauses sending until {-3}; {-4} ends that client; after the last packet is acknowledged the
+// server sends {-2} (or, with `loop`, starts again from the first packet). Timed sources (OpenFace
+// CSV) follow their timestamps and `rate_hz` sets a fixed pace instead; a client held back by flow
+// control picks up at its own pace again rather than bursting to catch up.
+//
+// Threading: start() binds on the calling thread, then one server thread runs every connection
+// with asynchronous I/O, so a slow or dead client never blocks the others. All public functions
+// are thread-safe. The log sink is called from start()'s caller (the "listening on" line) and then
+// from the server thread, one call at a time; it must not call back into the Server.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "stream/protocol.hpp"
+#include "stream/source.hpp"
+
+namespace facsimile::stream {
+
+/// The server cannot start: bad settings, or the address cannot be bound.
+class ServerError : public std::runtime_error {
+  public:
+    using std::runtime_error::runtime_error;
+};
+
+struct ServerSettings {
+    std::string host = "127.0.0.1";  ///< loopback unless the user asks for more
+    int port = kDefaultPort;         ///< 0 takes a free port; see Server::port()
+    bool loop = false;               ///< start the source again instead of sending {-2}
+    std::optional<double> rate_hz;   ///< fixed pace in packets per second; overrides timestamps
+    int window = 1;                  ///< packets a client may have unacknowledged, 1..kMaxWindow
+
+    static constexpr int kMaxWindow = 1000;
+    static constexpr double kMaxRateHz = 10000.0;
+};
+
+/// Problems with `settings`, one sentence each; empty when they are usable.
+std::vector<std::string> validate(const ServerSettings& settings);
+
+enum class ClientState { Streaming, Paused, Ended, Stopped, Disconnected };
+std::string_view clientStateName(ClientState state);
+
+/// One client as the server sees it.
+struct ClientStatus {
+    std::uint64_t id{0};  ///< 1, 2, ... in order of connection
+    std::string address;  ///< "127.0.0.1:50312"
+    ClientState state{ClientState::Streaming};
+    bool connected{true};  ///< false once the server has closed the connection
+    std::size_t packets_sent{0};
+    std::size_t packets_acknowledged{0};
+    std::size_t in_flight{0};  ///< sent, not yet acknowledged
+    std::size_t position{0};   ///< index of the next packet in the source
+    std::size_t passes{0};     ///< completed passes over the source (grows with `loop`)
+    std::size_t errors{0};     ///< bad input from the client
+    std::uint64_t bytes_sent{0};
+};
+
+class Server {
+  public:
+    using LogSink = std::function<void(const std::string& line)>;
+
+    /// Throws ServerError listing every problem in `settings`, or for a source with no frames.
+    Server(StreamSource source, ServerSettings settings, LogSink sink = {});
+    /// Stops the server if it is running.
+    ~Server();
+    Server(const Server&) = delete;
+    Server& operator=(const Server&) = delete;
+
+    /// Binds and listens, logs "listening on HOST:PORT", then serves on the server thread. Throws
+    /// ServerError "cannot listen on HOST:PORT: reason". Call once.
+    void start();
+    /// Closes the listener and every connection (clients see the connection close without {-2})
+    /// and joins the server thread. Idempotent.
+    void stop();
+    bool running() const;
+
+    /// The bound port (the free port chosen for port 0); 0 before start().
+    std::uint16_t port() const;
+    /// "HOST:PORT" as bound.
+    std::string address() const;
+    const StreamSource& source() const;
+
+    /// Every client connected so far (finished ones too, the most recent 256), by id.
+    std::vector<ClientStatus> clients() const;
+
+  private:
+    class Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace facsimile::stream

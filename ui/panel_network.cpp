@@ -1,0 +1,183 @@
+#include "ui/panel_network.hpp"
+
+#include <cstring>
+#include <fstream>
+
+#include "stream/statistics.hpp"
+#include "ui/stream_session.hpp"
+#include "ui/suite_state.hpp"
+
+namespace facsimile::ui {
+namespace {
+
+ImVec4 stateColour(stream::ConnectionState state) {
+    switch (state) {
+        case stream::ConnectionState::Streaming: return ImVec4(0.5f, 0.9f, 0.5f, 1.0f);
+        case stream::ConnectionState::Connecting: return ImVec4(0.9f, 0.85f, 0.4f, 1.0f);
+        case stream::ConnectionState::Failed: return ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
+        default: return ImGui::GetStyleColorVec4(ImGuiCol_Text);
+    }
+}
+
+bool intField(const char* label, int& value, int min, int max, const char* help) {
+    ImGui::SetNextItemWidth(ImGui::GetFontSize() * 6);
+    bool changed = ImGui::InputInt(label, &value, 1, 10);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s (%d..%d)", help, min, max);
+    return changed;
+}
+
+}  // namespace
+
+void NetworkPanel::drawSettings(SuiteState& state) {
+    auto& s = session_.settings;
+    bool running = session_.active();
+    if (running) ImGui::BeginDisabled();
+    ImGui::Checkbox("Local demo server", &session_.use_demo_server);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("Serve the six basic expressions on loopback from inside the suite");
+    if (session_.use_demo_server) {
+        ImGui::SameLine();
+        ImGui::Checkbox("loop", &session_.demo_loop);
+    } else {
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 9);
+        if (ImGui::InputText("IP Address", host_, sizeof host_)) s.host = host_;
+        ImGui::SameLine();
+        intField("Port", s.port, 1, 65535, "the server's TCP port");
+    }
+    intField("Buffer Size", s.buffer_size, 1, stream::PlayerSettings::kMaxBufferSize, "Receiver buffer, packets");
+    ImGui::SameLine();
+    intField("Player Buffer Size", s.player_buffer_size, 1, s.buffer_size, "Playout FIFO, packets; at most Buffer Size");
+    intField("Player Speed", s.speed_ms, 1, 1000, "ms per key-frame transition");
+    ImGui::SameLine();
+    intField("Server Buffer Threshold", s.threshold_percent, 1, 100, "percent of Buffer Size at which to resume");
+    ImGui::Checkbox("Use co-occurrence rules", &s.use_rules);
+    ImGui::SameLine();
+    int mixer = s.mixer == facs::MixerKind::Average ? 0 : 1;
+    if (ImGui::RadioButton("Average", mixer == 0)) s.mixer = facs::MixerKind::Average;
+    ImGui::SameLine();
+    if (ImGui::RadioButton("Maximum", mixer == 1)) s.mixer = facs::MixerKind::Maximum;
+    if (running) ImGui::EndDisabled();
+
+    auto problems = stream::validate(s);
+    for (const auto& p : problems) ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s: %s", p.field.c_str(), p.message.c_str());
+    if (running || !problems.empty()) ImGui::BeginDisabled();
+    if (ImGui::Button("START")) session_.start(state);
+    if (running || !problems.empty()) ImGui::EndDisabled();
+    ImGui::SameLine();
+    if (!running) ImGui::BeginDisabled();
+    if (ImGui::Button("STOP")) session_.stop();
+    ImGui::SameLine();
+    if (ImGui::Button(session_.paused() ? "Play" : "Pause")) session_.togglePause();
+    if (!running) ImGui::EndDisabled();
+    ImGui::SameLine();
+    const auto& snap = session_.snapshot();
+    ImGui::TextColored(stateColour(snap.connection), "%s", session_.summary().c_str());
+    if (!snap.last_error.empty()) {
+        ImGui::SameLine();
+        ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s", snap.last_error.c_str());
+    }
+    const auto& c = snap.counters;
+    ImGui::TextDisabled("received %zu  played %zu  rejected %zu  pauses %zu  resumes %zu  errors %zu  bytes in %llu out %llu",
+                        c.packets_received, c.packets_played, c.packets_rejected, c.pauses, c.resumes, c.errors,
+                        static_cast<unsigned long long>(c.bytes_received), static_cast<unsigned long long>(c.bytes_sent));
+}
+
+void NetworkPanel::drawLog() {
+    filter_.Draw("filter##log", ImGui::GetFontSize() * 12);
+    ImGui::SameLine();
+    ImGui::Checkbox("auto-scroll", &auto_scroll_);
+    const auto& snap = session_.snapshot();
+    if (snap.log_dropped > 0) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("(%llu older lines not kept)", static_cast<unsigned long long>(snap.log_dropped));
+    }
+    ImGui::BeginChild("##log", ImVec2(0, 0), true, ImGuiWindowFlags_HorizontalScrollbar);
+    for (const auto& entry : snap.log) {
+        const char* arrow = entry.direction == stream::LogDirection::Received ? "<-"
+                            : entry.direction == stream::LogDirection::Sent   ? "->"
+                                                                              : "  ";
+        char line[64];
+        std::snprintf(line, sizeof line, "%8.3f %s ", entry.seconds, arrow);
+        std::string text = line + entry.text;
+        if (!filter_.PassFilter(text.c_str())) continue;
+        ImVec4 colour = ImGui::GetStyleColorVec4(ImGuiCol_Text);
+        if (entry.kind == stream::LogKind::Error) colour = ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
+        if (entry.kind == stream::LogKind::Control) colour = ImVec4(0.55f, 0.75f, 1.0f, 1.0f);
+        if (entry.kind == stream::LogKind::Info) colour = ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled);
+        ImGui::TextColored(colour, "%s", text.c_str());
+    }
+    if (auto_scroll_ && ImGui::GetScrollY() >= ImGui::GetScrollMaxY() - 1.0f) ImGui::SetScrollHereY(1.0f);
+    ImGui::EndChild();
+}
+
+void NetworkPanel::drawStatistics(SuiteState& state) {
+    const auto& snap = session_.snapshot();
+    double link = session_.settings.link_bits_per_second;
+    ImGui::TextDisabled("Table 5: per expression, on a %.0f Mbit/s link", link / 1e6);
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Export CSV...")) ImGui::OpenPopup("export-csv");
+    if (ImGui::BeginPopup("export-csv")) {
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 20);
+        ImGui::InputText("##csv", csv_path_, sizeof csv_path_);
+        if (ImGui::Button("Save")) {
+            std::ofstream out(csv_path_);
+            out << stream::statisticsCsv(snap.expressions, link);
+            out.close();
+            if (out) {
+                state.setStatus(std::string("Wrote the statistics to ") + csv_path_);
+            } else {
+                state.setStatus(std::string(csv_path_) + ": cannot write the file", true);
+            }
+            ImGui::CloseCurrentPopup();
+        }
+        ImGui::EndPopup();
+    }
+    ImGuiTableFlags flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_ScrollY |
+                            ImGuiTableFlags_SizingFixedFit;
+    if (!ImGui::BeginTable("##table5", 8, flags)) return;
+    ImGui::TableSetupScrollFreeze(0, 1);
+    for (const char* heading : {"expression", "packet", "received", "played", "bytes", "receive s", "playback s",
+                                "bandwidth"}) {
+        ImGui::TableSetupColumn(heading);
+    }
+    ImGui::TableHeadersRow();
+    for (const auto& row : snap.expressions) {
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(row.name.empty() ? "-" : row.name.c_str());
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(row.expression.c_str());
+        ImGui::TableNextColumn();
+        ImGui::Text("%zu", row.received);
+        ImGui::TableNextColumn();
+        ImGui::Text("%zu", row.played);
+        ImGui::TableNextColumn();
+        ImGui::Text("%.0f", row.bytesPerPacket());
+        ImGui::TableNextColumn();
+        ImGui::Text("%.4f", row.meanReceiveSeconds());
+        ImGui::TableNextColumn();
+        ImGui::Text("%.4f", row.meanPlaybackSeconds());
+        ImGui::TableNextColumn();
+        double bps = row.bandwidthBitsPerSecond();
+        ImGui::Text("%.0f bit/s (%.5f%%)", bps, stream::bandwidthPercent(bps, link));
+    }
+    ImGui::EndTable();
+}
+
+void NetworkPanel::draw(SuiteState& state) {
+    drawSettings(state);
+    ImGui::Separator();
+    if (ImGui::BeginTabBar("##network-views")) {
+        if (ImGui::BeginTabItem("Log")) {
+            drawLog();
+            ImGui::EndTabItem();
+        }
+        if (ImGui::BeginTabItem("Statistics")) {
+            drawStatistics(state);
+            ImGui::EndTabItem();
+        }
+        ImGui::EndTabBar();
+    }
+}
+
+}  // namespace facsimile::ui

@@ -1,0 +1,31 @@
+#pragma once
+// Network console: the remote player's Figure 4 fields, START and STOP, the connection state, a
+// scrolling log of packets and control codes with a filter, and the Table 5 statistics with an
+// export to CSV.
+
+#include <imgui.h>
+
+#include "ui/panel.hpp"
+
+namespace facsimile::ui {
+
+class StreamSession;
+
+class NetworkPanel : public Panel {
+public:
+    explicit NetworkPanel(StreamSession& session) : session_(session) { zone = Zone::Bottom; }
+    const char* title() const override { return "Network"; }
+    void draw(SuiteState& state) override;
+
+private:
+    void drawSettings(SuiteState& state);
+    void drawLog();
+    void drawStatistics(SuiteState& state);
+    StreamSession& session_;
+    char host_[128] = "127.0.0.1";
+    ImGuiTextFilter filter_;
+    bool auto_scroll_ = true;
+    char csv_path_[512] = "table5.csv";
+};
+
+}  // namespace facsimile::ui
