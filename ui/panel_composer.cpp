@@ -69,7 +69,7 @@ void ComposerPanel::draw(SuiteState& state) {
         ImGui::SameLine();
         const char* sides[] = {"both", "L", "R"};
         int side = static_cast<int>(unit.side);
-        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 3.5f);
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 4.5f);
         if (ImGui::Combo("##side", &side, sides, 3)) {
             state.checkpoint("side of AU " + std::to_string(unit.au));
             unit.side = static_cast<facs::Side>(side);

@@ -4,6 +4,17 @@
 
 namespace facsimile::ui {
 
+std::string displayPath(const std::filesystem::path& path) {
+    std::error_code error;
+    auto absolute = std::filesystem::absolute(path, error);
+    auto cwd = std::filesystem::current_path(error);
+    if (!error) {
+        auto relative = absolute.lexically_relative(cwd);
+        if (!relative.empty() && *relative.begin() != "..") return relative.string();
+    }
+    return path.string();
+}
+
 SuiteState::SuiteState(const face::FaceModel& face_model, facs::ShippedData shipped)
     : model(face_model),
       data(std::move(shipped)),
@@ -61,7 +72,7 @@ bool SuiteState::openLibrary(const std::filesystem::path& path) {
         library = facs::AuLibrary::load(path, facs::fromRig(model.rig));
         library_path = path;
         library_dirty = false;
-        setStatus("Opened " + path.string() + " (" + std::to_string(library.size()) + " AUs)");
+        setStatus("Opened " + displayPath(path) + " (" + std::to_string(library.size()) + " AUs)");
         reevaluate(false);
         return true;
     } catch (const std::exception& e) {
@@ -75,7 +86,7 @@ bool SuiteState::saveLibrary(const std::filesystem::path& path) {
         library.save(path);
         library_path = path;
         library_dirty = false;
-        setStatus("Saved " + std::to_string(library.size()) + " AUs to " + path.string());
+        setStatus("Saved " + std::to_string(library.size()) + " AUs to " + displayPath(path));
         return true;
     } catch (const std::exception& e) {
         setStatus(e.what(), true);

@@ -18,6 +18,9 @@
 
 namespace facsimile::ui {
 
+/// A path as a user reads it: relative to the working directory when inside it.
+std::string displayPath(const std::filesystem::path& path);
+
 struct SuiteState {
     /// `face_model` must outlive the state. The library starts empty; call openLibrary().
     SuiteState(const face::FaceModel& face_model, facs::ShippedData shipped);
