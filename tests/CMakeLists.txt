@@ -33,6 +33,11 @@ facsimile_test(test_facs facs facsimile_facs)
 facsimile_test(test_stream stream facsimile_stream)
 facsimile_test(test_render render facsimile_render)
 facsimile_test(test_ui ui facsimile_ui)
+facsimile_test(test_app app facsimile_render)
+if(TARGET test_app)
+  target_compile_definitions(test_app PRIVATE FACSIMILE_EXE="$<TARGET_FILE:facsimile>")
+  add_dependencies(test_app facsimile)
+endif()
 
 # Whole-program checks, run as a user would: the suite draws frames and saves a screenshot
 # (under the xvfb-run that `make test` wraps ctest in), the subcommands work on real input and
