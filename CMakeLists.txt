@@ -9,15 +9,22 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Wpedantic -Werror)
 
 # FACSIMILE_SANITIZE=thread or address builds everything with that sanitizer (`make test` runs
-# the stream tests under ThreadSanitizer in build-tsan).
+# the stream tests under ThreadSanitizer in build-tsan, and every test under address in
+# build-asan). "address" means AddressSanitizer with LeakSanitizer and UndefinedBehaviorSanitizer,
+# plus float-cast-overflow (not part of GCC's -fsanitize=undefined); undefined behaviour aborts
+# the test instead of printing and going on.
 set(FACSIMILE_SANITIZE "" CACHE STRING "Sanitizer to build with: thread, address or empty for none")
 set_property(CACHE FACSIMILE_SANITIZE PROPERTY STRINGS "" thread address)
 if(FACSIMILE_SANITIZE)
   if(NOT FACSIMILE_SANITIZE MATCHES "^(thread|address)$")
     message(FATAL_ERROR "FACSIMILE_SANITIZE='${FACSIMILE_SANITIZE}': expected thread or address")
   endif()
-  add_compile_options(-fsanitize=${FACSIMILE_SANITIZE} -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=${FACSIMILE_SANITIZE})
+  set(SANITIZER_FLAGS -fsanitize=${FACSIMILE_SANITIZE})
+  if(FACSIMILE_SANITIZE STREQUAL "address")
+    set(SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all)
+  endif()
+  add_compile_options(${SANITIZER_FLAGS} -fno-omit-frame-pointer)
+  add_link_options(${SANITIZER_FLAGS})
   if(FACSIMILE_SANITIZE STREQUAL "thread")
     # ThreadSanitizer does not model std::atomic_thread_fence (GCC warns, -Werror fails). asio's
     # fenced blocks only duplicate the ordering its scheduler's mutex already gives; drop them.

@@ -6,7 +6,7 @@ BUILD_TYPE ?= RelWithDebInfo
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test test-tsan clean format
+.PHONY: all deps configure build run test test-asan test-tsan fuzz clean format
 
 all: build
 
@@ -32,7 +32,27 @@ run: build
 
 test: build
 	cd $(BUILD_DIR) && xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS)
+	$(MAKE) test-asan
 	$(MAKE) test-tsan
+
+# Every test once more under AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer, in a
+# build of its own (docs/reliability.md). Any report fails the test; leak suppressions, each with
+# its reason, are in tests/sanitizers/lsan.supp.
+ASAN_DIR ?= build-asan
+SANITIZER_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0 \
+	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+
+$(ASAN_DIR)/CMakeCache.txt:
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address
+
+test-asan: deps $(ASAN_DIR)/CMakeCache.txt
+	cmake --build $(ASAN_DIR) -j $(JOBS)
+	cd $(ASAN_DIR) && $(SANITIZER_ENV) xvfb-run -a -s "-screen 0 1600x1000x24" \
+	  ctest --output-on-failure -j $(JOBS) -LE gl
+	@echo "test-asan: the OpenGL tests (label gl), with leak detection off (docs/reliability.md)"
+	cd $(ASAN_DIR) && $(SANITIZER_ENV) ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1 \
+	  xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS) -L gl
 
 # The stream tests (threads and sockets) once more under ThreadSanitizer, in a build of their own
 # that compiles only what test_stream needs.
@@ -45,8 +65,19 @@ test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	cmake --build $(TSAN_DIR) --target test_stream -j $(JOBS)
 	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_stream
 
+# libFuzzer (clang) over every parser and loader, FUZZ_SECONDS seconds each, in its own build.
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+
+$(FUZZ_DIR)/CMakeCache.txt:
+	cmake -S tests/fuzz -B $(FUZZ_DIR) -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo
+
+fuzz: deps $(FUZZ_DIR)/CMakeCache.txt
+	cmake --build $(FUZZ_DIR) -j $(JOBS)
+	tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
+
 format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR) $(TSAN_DIR)
+	rm -rf $(BUILD_DIR) $(TSAN_DIR) $(ASAN_DIR) $(FUZZ_DIR)

@@ -4,6 +4,7 @@
 // it received, when the connection fails or dies.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -48,7 +49,13 @@ struct PlayArguments {
     std::string size = "640x480";
     int fps = 60;
     bool verbose = false;
+    std::string extensions;
+    int reconnect = 0;  ///< attempts in a row after a failed session; 0 never
 };
+
+/// The pause before each reconnection attempt, so a server that is restarting has time to listen.
+constexpr auto kReconnectDelay = std::chrono::seconds(1);
+constexpr int kMaxReconnects = 1000;
 
 /// The command-line flag of each Figure 4 field, for messages.
 std::string flagOf(const std::string& field) {
@@ -57,6 +64,8 @@ std::string flagOf(const std::string& field) {
     if (field == "Player Speed") return "--speed";
     if (field == "Server Buffer Threshold") return "--threshold";
     if (field == "Use Co-Occurrence Rules") return "--rules";
+    if (field == "Extensions") return "--extensions";
+    if (field == "Silence Timeout") return "--silence-timeout";
     return "";
 }
 
@@ -149,8 +158,25 @@ void runPlay(PlayArguments& args) {
     const std::optional<facs::MixerKind> mixer = facs::parseMixerKind(args.mixer);
     if (!mixer) throw CommandError("--mixer '" + args.mixer + "': expected average or maximum");
     args.settings.mixer = *mixer;
+    args.settings.extensions.clear();
+    if (!args.extensions.empty()) {
+        std::string list = args.extensions == "all" ? "changes,keyframes" : args.extensions;
+        for (std::size_t start = 0; start <= list.size();) {
+            const std::size_t comma = std::min(list.find(',', start), list.size());
+            const std::string name = list.substr(start, comma - start);
+            const std::optional<stream::StreamMode> mode = stream::parseStreamMode(name);
+            if (!mode || *mode == stream::StreamMode::Full)
+                throw CommandError("--extensions '" + args.extensions + "': '" + name +
+                                   "' is not an extension (changes, keyframes or all)");
+            args.settings.extensions.push_back(*mode);
+            start = comma + 1;
+        }
+    }
     if (args.fps < 1 || args.fps > 1000)
         throw CommandError("--fps " + std::to_string(args.fps) + " is outside 1..1000");
+    if (args.reconnect < 0 || args.reconnect > kMaxReconnects)
+        throw CommandError("--reconnect " + std::to_string(args.reconnect) + " is outside 0.." +
+                           std::to_string(kMaxReconnects));
     if (const auto problems = stream::validate(args.settings); !problems.empty()) {
         std::string message;
         for (const stream::SettingsProblem& problem : problems) {
@@ -185,7 +211,7 @@ void runPlay(PlayArguments& args) {
     const auto frame_step = std::chrono::duration_cast<stream::Clock::duration>(
         std::chrono::duration<double>(1.0 / args.fps));
 
-    stream::Player player(args.settings, std::move(resources), clock);
+    auto player = std::make_unique<stream::Player>(args.settings, std::move(resources), clock);
     g_interrupted = false;
     auto previous_int = std::signal(SIGINT, onInterrupt);
     auto previous_term = std::signal(SIGTERM, onInterrupt);
@@ -198,28 +224,59 @@ void runPlay(PlayArguments& args) {
         }
     } restore{previous_int, previous_term};
 
-    player.start();
+    player->start();
     std::vector<glm::vec3> positions, normals;
     std::uint64_t printed = 0;
     std::size_t frame_index = 0;
     auto next_tick = std::chrono::steady_clock::now();
     auto next_report = next_tick;
     bool interrupted = false;
+    // --reconnect N: after a session that failed (not one that ended or was stopped), connect
+    // again, continuing the face, up to N times in a row; a session that got packets starts the
+    // count over. True when a new session has started.
+    int reconnects_left = args.reconnect;
+    auto reconnect = [&]() -> bool {
+        const stream::PlayerSnapshot ended = player->snapshot();
+        printNewLog(ended, printed, args.verbose);
+        if (args.reconnect == 0 || interrupted || ended.connection != stream::ConnectionState::Failed)
+            return false;
+        if (ended.counters.packets_received > 0) reconnects_left = args.reconnect;
+        if (reconnects_left == 0) {
+            std::printf("giving up: %d reconnection attempt%s in a row failed\n", args.reconnect,
+                        args.reconnect == 1 ? "" : "s");
+            return false;
+        }
+        printSummary(ended, args.settings);
+        const int attempt = args.reconnect - --reconnects_left;
+        std::printf("\nreconnecting to %s in %lld s (attempt %d of %d)\n", ended.server.c_str(),
+                    static_cast<long long>(kReconnectDelay.count()), attempt, args.reconnect);
+        std::fflush(stdout);
+        const auto until = std::chrono::steady_clock::now() + kReconnectDelay;
+        while (std::chrono::steady_clock::now() < until) {
+            if (g_interrupted) return false;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        player = player->reconnect();
+        printed = 0;
+        player->start();
+        next_tick = std::chrono::steady_clock::now();
+        return true;
+    };
     while (true) {
         if (g_interrupted && !interrupted) {
             interrupted = true;
-            player.stop();
+            player->stop();
         }
-        const stream::PlaybackFrame& frame = player.update();
+        const stream::PlaybackFrame& frame = player->update();
         if (renderer) {
             // Render only while something is playing: waiting for the network must not put
             // still frames into the animation.
             if (frame.current_frame_state == 0 && frame.reached.empty()) {
-                if (player.finished()) break;
-                const stream::PlayerSnapshot snapshot = player.snapshot();
+                if (player->finished() && !reconnect()) break;
+                const stream::PlayerSnapshot snapshot = player->snapshot();
                 printNewLog(snapshot, printed, args.verbose);
                 if (snapshot.playout_fill == 0)
-                    player.waitForChange(snapshot.version, std::chrono::milliseconds(100));
+                    player->waitForChange(snapshot.version, std::chrono::milliseconds(100));
                 continue;
             }
             render::Image image = renderer->render(
@@ -235,12 +292,13 @@ void runPlay(PlayArguments& args) {
             std::this_thread::sleep_until(next_tick);
         }
         if (std::chrono::steady_clock::now() >= next_report) {
-            printNewLog(player.snapshot(), printed, args.verbose);
+            printNewLog(player->snapshot(), printed, args.verbose);
             next_report = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
         }
-        if (player.finished()) break;
+        if (player->finished() && !reconnect()) break;
     }
-    const stream::PlayerSnapshot snapshot = player.snapshot();
+    if (g_interrupted) interrupted = true;
+    const stream::PlayerSnapshot snapshot = player->snapshot();
     printNewLog(snapshot, printed, args.verbose);
     printSummary(snapshot, args.settings);
     if (renderer)
@@ -308,6 +366,20 @@ void addPlayCommand(CLI::App& app) {
     command->add_option("--fps", args->fps, "update rate; with --frames the animation's frame rate")
         ->capture_default_str();
     command->add_flag("-v,--verbose", args->verbose, "print every packet as it arrives");
+    command
+        ->add_option("--silence-timeout", args->settings.silence_timeout_seconds,
+                     "seconds without a byte from the server, while not paused, after which the "
+                     "connection is taken for dead (0 never)")
+        ->capture_default_str();
+    command
+        ->add_option("--reconnect", args->reconnect,
+                     "after the connection fails or dies, play what arrived, then connect again, "
+                     "continuing the face; up to N attempts in a row")
+        ->capture_default_str();
+    command->add_option("--extensions", args->extensions,
+                        "offer the server these protocol extensions in a hello: changes, "
+                        "keyframes, a comma-separated list, or all (docs/protocol.md); without "
+                        "it the player speaks only the paper's protocol");
     command->callback([args] { runPlay(*args); });
 }
 

@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "commands.hpp"
 #include "face/data_paths.hpp"
 #include "facs/expressions.hpp"
+#include "facs/notation.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 
@@ -25,6 +27,8 @@ struct ServeArguments {
     stream::ServerSettings settings;
     double rate_hz = 0.0;
     bool rate_given = false;
+    std::string mode = "full";
+    double step = 0.02;
 };
 
 /// The named expressions scripts may use: --expressions FILE, else the shipped file if present.
@@ -48,13 +52,33 @@ std::string pacing(const stream::StreamSource& source, const stream::ServerSetti
         text = "paced by the CSV timestamps";
     else
         text = "as fast as flow control allows";
-    text += ", window " + std::to_string(settings.window);
+    text += ", window " + std::to_string(settings.window) + ", at most " +
+            std::to_string(settings.max_clients) + " clients";
     if (settings.loop) text += ", looping";
+    const stream::EncoderSettings& encoding = settings.encoding;
+    if (encoding.mode == stream::StreamMode::Changes)
+        text += "; changes (step " + facs::formatNumber(encoding.step_hundredths / 100.0f) +
+                ") to players that offer it";
+    if (encoding.mode == stream::StreamMode::Keyframes)
+        text += "; keyframes (tolerance " +
+                facs::formatNumber(static_cast<float>(encoding.tolerance)) + ", step " +
+                facs::formatNumber(encoding.step_hundredths / 100.0f) + ", max interval " +
+                facs::formatNumber(static_cast<float>(encoding.max_interval)) +
+                " s) to players that offer it";
     return text;
 }
 
 void runServe(ServeArguments& args) {
     if (args.rate_given) args.settings.rate_hz = args.rate_hz;
+    const std::optional<stream::StreamMode> mode = stream::parseStreamMode(args.mode);
+    if (!mode)
+        throw CommandError("--mode '" + args.mode + "': expected full, changes or keyframes");
+    args.settings.encoding.mode = *mode;
+    const double step_hundredths = args.step * 100.0;
+    if (!(std::abs(step_hundredths - std::round(step_hundredths)) < 1e-6))
+        throw CommandError("--step " + facs::formatNumber(static_cast<float>(args.step)) +
+                           " is not a whole number of hundredths (e.g. 0.02 or 0.05)");
+    args.settings.encoding.step_hundredths = static_cast<int>(std::lround(step_hundredths));
     const std::optional<facs::ExpressionSet> names = loadNames(args.expressions);
     stream::StreamSource source;
     try {
@@ -119,8 +143,34 @@ void addServeCommand(CLI::App& app) {
         ->add_option("--window", args->settings.window,
                      "packets a client may have unacknowledged (1 = stop and wait)")
         ->capture_default_str();
+    command
+        ->add_option("--max-clients", args->settings.max_clients,
+                     "clients served at once; one more is told \"server full\" and closed")
+        ->capture_default_str();
+    command
+        ->add_option("--ack-timeout", args->settings.ack_timeout_seconds,
+                     "close a client that leaves a packet unacknowledged this many seconds while "
+                     "not paused (0 never)")
+        ->capture_default_str();
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
+    command
+        ->add_option("--mode", args->mode,
+                     "full (the paper's packets), or the extension changes or keyframes for "
+                     "players that offer it (docs/protocol.md); others still get full")
+        ->capture_default_str();
+    command
+        ->add_option("--tolerance", args->settings.encoding.tolerance,
+                     "keyframes: largest miss allowed between key frames, AU intensity 0..1")
+        ->capture_default_str();
+    command
+        ->add_option("--step", args->step,
+                     "changes, keyframes: quantisation step of intensities, whole hundredths")
+        ->capture_default_str();
+    command
+        ->add_option("--max-interval", args->settings.encoding.max_interval,
+                     "keyframes: seconds between key frames at most")
+        ->capture_default_str();
     command->callback([args, rate] {
         args->rate_given = rate->count() > 0;
         runServe(*args);

@@ -23,5 +23,7 @@ void addServeCommand(CLI::App& app);
 void addPlayCommand(CLI::App& app);
 void addBlendCommand(CLI::App& app);
 void addMixCommand(CLI::App& app);
+void addEncodeCommand(CLI::App& app);
+void addBenchCommand(CLI::App& app);
 
 }  // namespace facsimile::app

@@ -20,12 +20,21 @@ int main(int argc, char** argv) {
     app.add_option("--screenshot", suite.screenshot, "with --quit-after-frames: save the whole window as PNG");
     app.add_option("--expression", suite.expression, "open the suite composing this expression (a name or AUs)");
     app.add_flag("--stream", suite.stream, "open the suite playing the local demo stream (START on the Network panel)");
+    app.add_option("--stream-source", suite.stream_source,
+                   "the demo server's source: a script or an OpenFace CSV (default: the six basic "
+                   "expressions)")
+        ->check(CLI::ExistingFile);
+    app.add_option("--stream-mode", suite.stream_mode,
+                   "the stream mode the player offers: full (the paper's), changes or keyframes")
+        ->check(CLI::IsMember({"full", "changes", "keyframes"}));
     facsimile::app::addRenderCommand(app);
     facsimile::app::addRigCommand(app);
     facsimile::app::addServeCommand(app);
     facsimile::app::addPlayCommand(app);
     facsimile::app::addBlendCommand(app);
     facsimile::app::addMixCommand(app);
+    facsimile::app::addEncodeCommand(app);
+    facsimile::app::addBenchCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

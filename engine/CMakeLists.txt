@@ -25,3 +25,6 @@ target_link_libraries(facsimile_core INTERFACE facsimile_face facsimile_facs fac
 
 # Render layer: OpenGL 3.3 core through libepoxy; EGL for rendering with no display at all.
 facsimile_layer(facsimile_render render facsimile_face PkgConfig::EPOXY PkgConfig::STB)
+
+# Measurements shared by the benchmarks (tests/bench) and `facsimile bench`.
+facsimile_layer(facsimile_bench bench facsimile_core facsimile_render)

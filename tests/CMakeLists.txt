@@ -17,18 +17,38 @@ function(facsimile_test name folder)
   target_link_libraries(${name} PRIVATE doctest::doctest ${ARGN})
   target_compile_definitions(${name} PRIVATE ${FACSIMILE_TEST_DEFINES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  doctest_discover_tests(${name} TEST_PREFIX "${folder}: ")
+  if(name IN_LIST FACSIMILE_GL_TEST_TARGETS)
+    doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl)
+  else()
+    doctest_discover_tests(${name} TEST_PREFIX "${folder}: ")
+  endif()
 endfunction()
+# Tests that open OpenGL (EGL or GLX on Mesa) carry the label `gl`: Mesa unloads its driver when
+# the display is closed, and LeakSanitizer cannot name (so cannot suppress) the two 56-byte
+# blocks the driver leaves behind in it. `make test-asan` runs them without leak detection
+# (docs/reliability.md); everything else is leak-checked.
+set(FACSIMILE_GL_TEST_TARGETS test_render test_app)
 
 facsimile_test(test_face face facsimile_face)
 
 # Benchmarks (Google Benchmark). ctest runs them briefly as a smoke test; the figures in
 # docs/benchmarks.md come from full runs.
 find_package(benchmark REQUIRED)
-add_executable(bench_deform bench/bench_deform.cpp)
-target_link_libraries(bench_deform PRIVATE facsimile_face benchmark::benchmark)
-target_compile_definitions(bench_deform PRIVATE ${FACSIMILE_TEST_DEFINES})
-add_test(NAME "bench: deformation (smoke)" COMMAND bench_deform --benchmark_min_time=0.01)
+function(facsimile_bench name)
+  add_executable(${name} bench/${name}.cpp)
+  target_link_libraries(${name} PRIVATE facsimile_bench benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE ${FACSIMILE_TEST_DEFINES})
+endfunction()
+facsimile_bench(bench_deform)
+facsimile_bench(bench_render)
+facsimile_bench(bench_stream)
+target_compile_definitions(bench_render PRIVATE FACSIMILE_EXE="$<TARGET_FILE:facsimile>")
+add_dependencies(bench_render facsimile)
+add_test(NAME "bench: deformation (smoke)" COMMAND bench_deform --smoke --benchmark_min_time=0.01)
+add_test(NAME "bench: rendering, face and suite (smoke)" COMMAND bench_render --smoke --benchmark_min_time=0.01)
+add_test(NAME "bench: stream latency, throughput and fan-out (smoke)" COMMAND bench_stream --smoke)
+set_tests_properties("bench: deformation (smoke)" "bench: rendering, face and suite (smoke)"
+                     "bench: stream latency, throughput and fan-out (smoke)" PROPERTIES TIMEOUT 60)
 facsimile_test(test_facs facs facsimile_facs)
 facsimile_test(test_stream stream facsimile_stream)
 facsimile_test(test_render render facsimile_render)
@@ -100,6 +120,47 @@ if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   set_tests_properties("app: serve and play the real OpenFace clip end to end" PROPERTIES
                        PASS_REGULAR_EXPRESSION "\"packets_played\": 490")
 endif()
+# Protocol extensions and bandwidth (docs/protocol.md "Extensions", docs/benchmarks.md).
+if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
+  set(OPENFACE_CLIP ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
+  add_test(NAME "app: encode the real clip in keyframes: under 2 kbit/s, mean miss under 0.05"
+           COMMAND ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.1 --json)
+  set_tests_properties("app: encode the real clip in keyframes: under 2 kbit/s, mean miss under 0.05" PROPERTIES
+                       PASS_REGULAR_EXPRESSION "\"bits_per_second\": 1?[0-9]?[0-9]?[0-9]\\.[0-9].*\"mean_abs_error\": 0\\.0[0-4]")
+  add_test(NAME "app: encode prints the curve of bit rate against error"
+           COMMAND ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.05,0.1,0.2)
+  set_tests_properties("app: encode prints the curve of bit rate against error" PROPERTIES
+                       PASS_REGULAR_EXPRESSION "0\\.05 .*\n *0\\.1 .*\n *0\\.2 ")
+  foreach(mode changes keyframes)
+    add_test(NAME "app: serve and play the real clip in the ${mode} extension"
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE} ${OPENFACE_CLIP}
+                     --extensions ${mode})
+    set_tests_properties("app: serve and play the real clip in the ${mode} extension" PROPERTIES
+                         ENVIRONMENT "SERVE_OPTIONS=--mode ${mode} --rate 250"
+                         PASS_REGULAR_EXPRESSION "\"stream_mode\": \"${mode}\".*\"errors\": 0")
+  endforeach()
+  add_test(NAME "app: bench --quick measures every figure"
+           COMMAND ${FACSIMILE_EXE} bench --quick --clip ${OPENFACE_CLIP})
+  set_tests_properties("app: bench --quick measures every figure" PROPERTIES TIMEOUT 60
+                       ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
+                       PASS_REGULAR_EXPRESSION "ratio.*shipped.*fps.*suite.*p50.*window.*kept up")
+endif()
+add_test(NAME "app: encode a script at a rate"
+         COMMAND ${FACSIMILE_EXE} encode ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode changes --rate 4)
+set_tests_properties("app: encode a script at a rate" PROPERTIES PASS_REGULAR_EXPRESSION "7 frames, .* AU channels")
+add_test(NAME "app: encode says a script needs a rate"
+         COMMAND ${EXPECT_FAILURE} "give it a rate (--rate HZ)" ${FACSIMILE_EXE} encode
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode keyframes)
+add_test(NAME "app: encode refuses an unknown mode"
+         COMMAND ${EXPECT_FAILURE} "--mode 'zip'" ${FACSIMILE_EXE} encode
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode zip --rate 4)
+add_test(NAME "app: serve refuses an extension mode for a script without a pace"
+         COMMAND ${EXPECT_FAILURE} "give it a pace with --rate HZ" ${FACSIMILE_EXE} serve
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --port 0 --mode keyframes)
+add_test(NAME "app: play refuses an unknown extension"
+         COMMAND ${EXPECT_FAILURE} "'zip' is not an extension" ${FACSIMILE_EXE} play 9999 --extensions changes,zip)
+add_test(NAME "app: bench refuses an unknown part"
+         COMMAND ${EXPECT_FAILURE} "'gpu' is not one of" ${FACSIMILE_EXE} bench --only deform,gpu)
 add_test(NAME "app: play says when it cannot connect"
          COMMAND ${EXPECT_FAILURE} "cannot connect to 127.0.0.1:1" ${FACSIMILE_EXE} play 1)
 add_test(NAME "app: play checks the Figure 4 fields"
@@ -108,3 +169,29 @@ add_test(NAME "app: play checks the Figure 4 fields"
 add_test(NAME "app: serve refuses a script line that is not FACS"
          COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} serve
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_script.txt --port 0)
+
+# Reliability (docs/reliability.md): the limits are checked, and `play --reconnect` survives a
+# server restarted under it.
+add_test(NAME "app: serve refuses a connection limit of 0"
+         COMMAND ${EXPECT_FAILURE} "--max-clients 0 is outside 1..10000" ${FACSIMILE_EXE} serve
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --port 0 --max-clients 0)
+add_test(NAME "app: play refuses a negative silence timeout"
+         COMMAND ${EXPECT_FAILURE} "Silence Timeout -1 s is outside 0..3600 s (0 never times out) (--silence-timeout)"
+                 ${FACSIMILE_EXE} play 9999 --silence-timeout -1)
+add_test(NAME "app: play refuses a negative --reconnect"
+         COMMAND ${EXPECT_FAILURE} "--reconnect -1 is outside 0..1000" ${FACSIMILE_EXE} play 9999
+                 --reconnect -1)
+add_test(NAME "app: play --reconnect plays on after the server restarts"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_restart_play.sh ${FACSIMILE_EXE}
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt)
+
+# The libFuzzer harnesses, replayed over their seed corpora and past findings (tests/fuzz).
+add_subdirectory(fuzz)
+
+# Everything that draws with OpenGL (see FACSIMILE_GL_TEST_TARGETS above).
+get_property(all_tests DIRECTORY PROPERTY TESTS)
+foreach(test_name ${all_tests})
+  if(test_name MATCHES "^app: (render|the suite|bench)" OR test_name MATCHES "^bench: rendering")
+    set_property(TEST "${test_name}" APPEND PROPERTY LABELS gl)
+  endif()
+endforeach()

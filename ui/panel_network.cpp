@@ -1,5 +1,6 @@
 #include "ui/panel_network.hpp"
 
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 
@@ -12,10 +13,14 @@ namespace {
 
 ImVec4 stateColour(stream::ConnectionState state) {
     switch (state) {
-        case stream::ConnectionState::Streaming: return ImVec4(0.5f, 0.9f, 0.5f, 1.0f);
-        case stream::ConnectionState::Connecting: return ImVec4(0.9f, 0.85f, 0.4f, 1.0f);
-        case stream::ConnectionState::Failed: return ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
-        default: return ImGui::GetStyleColorVec4(ImGuiCol_Text);
+        case stream::ConnectionState::Streaming:
+            return ImVec4(0.5f, 0.9f, 0.5f, 1.0f);
+        case stream::ConnectionState::Connecting:
+            return ImVec4(0.9f, 0.85f, 0.4f, 1.0f);
+        case stream::ConnectionState::Failed:
+            return ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
+        default:
+            return ImGui::GetStyleColorVec4(ImGuiCol_Text);
     }
 }
 
@@ -30,13 +35,26 @@ bool intField(const char* label, int& value, int min, int max, const char* help)
 
 void NetworkPanel::drawSettings(SuiteState& state) {
     auto& s = session_.settings;
+    if (!fields_loaded_) {  // the session may have been set up from the command line
+        std::snprintf(demo_source_, sizeof demo_source_, "%s", session_.demo_source.c_str());
+        std::snprintf(host_, sizeof host_, "%s", s.host.c_str());
+        fields_loaded_ = true;
+    }
     bool running = session_.active();
     if (running) ImGui::BeginDisabled();
     ImGui::Checkbox("Local demo server", &session_.use_demo_server);
-    if (ImGui::IsItemHovered()) ImGui::SetTooltip("Serve the six basic expressions on loopback from inside the suite");
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("Serve a stream on loopback from inside the suite");
     if (session_.use_demo_server) {
         ImGui::SameLine();
         ImGui::Checkbox("loop", &session_.demo_loop);
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 16);
+        if (ImGui::InputTextWithHint("Source", "the six basic expressions", demo_source_,
+                                     sizeof demo_source_))
+            session_.demo_source = demo_source_;
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("A script (one expression a line) or an OpenFace 2.x CSV to serve");
     } else {
         ImGui::SameLine();
         ImGui::SetNextItemWidth(ImGui::GetFontSize() * 9);
@@ -44,22 +62,30 @@ void NetworkPanel::drawSettings(SuiteState& state) {
         ImGui::SameLine();
         intField("Port", s.port, 1, 65535, "the server's TCP port");
     }
-    intField("Buffer Size", s.buffer_size, 1, stream::PlayerSettings::kMaxBufferSize, "Receiver buffer, packets");
+    intField("Buffer Size", s.buffer_size, 1, stream::PlayerSettings::kMaxBufferSize,
+             "Receiver buffer, packets");
     ImGui::SameLine();
-    intField("Player Buffer Size", s.player_buffer_size, 1, s.buffer_size, "Playout FIFO, packets; at most Buffer Size");
+    intField("Player Buffer Size", s.player_buffer_size, 1, s.buffer_size,
+             "Playout FIFO, packets; at most Buffer Size");
     intField("Player Speed", s.speed_ms, 1, 1000, "ms per key-frame transition");
     ImGui::SameLine();
-    intField("Server Buffer Threshold", s.threshold_percent, 1, 100, "percent of Buffer Size at which to resume");
+    intField("Server Buffer Threshold", s.threshold_percent, 1, 100,
+             "percent of Buffer Size at which to resume");
     ImGui::Checkbox("Use co-occurrence rules", &s.use_rules);
     ImGui::SameLine();
     int mixer = s.mixer == facs::MixerKind::Average ? 0 : 1;
     if (ImGui::RadioButton("Average", mixer == 0)) s.mixer = facs::MixerKind::Average;
     ImGui::SameLine();
     if (ImGui::RadioButton("Maximum", mixer == 1)) s.mixer = facs::MixerKind::Maximum;
+    drawStreamMode();
     if (running) ImGui::EndDisabled();
 
     auto problems = stream::validate(s);
-    for (const auto& p : problems) ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s: %s", p.field.c_str(), p.message.c_str());
+    for (const auto& problem : stream::validate(session_.encoding))
+        problems.push_back({"Stream mode", problem});
+    for (const auto& p : problems)
+        ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s: %s", p.field.c_str(),
+                           p.message.c_str());
     if (running || !problems.empty()) ImGui::BeginDisabled();
     if (ImGui::Button("START")) session_.start(state);
     if (running || !problems.empty()) ImGui::EndDisabled();
@@ -70,16 +96,67 @@ void NetworkPanel::drawSettings(SuiteState& state) {
     if (ImGui::Button(session_.paused() ? "Play" : "Pause")) session_.togglePause();
     if (!running) ImGui::EndDisabled();
     ImGui::SameLine();
+    const bool can_reconnect = session_.canReconnect();
+    if (!can_reconnect) ImGui::BeginDisabled();
+    if (ImGui::Button("RECONNECT")) session_.reconnect(state);
+    if (!can_reconnect) ImGui::EndDisabled();
+    if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+        ImGui::SetTooltip("After a failed session: connect again, starting from the face shown\n(what the failed "
+            "session has not played yet is dropped)");
+    ImGui::SameLine();
     const auto& snap = session_.snapshot();
     ImGui::TextColored(stateColour(snap.connection), "%s", session_.summary().c_str());
     if (!snap.last_error.empty()) {
         ImGui::SameLine();
         ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s", snap.last_error.c_str());
     }
+    if (running || snap.session > 1) {
+        std::string details =
+            "session " + std::to_string(snap.session) + "  mode " +
+            (snap.stream_mode.empty() ? std::string("full (the paper's)") : snap.stream_mode);
+        char heard[64];
+        if (snap.connection == stream::ConnectionState::Streaming) {
+            std::snprintf(heard, sizeof heard, "  last heard %.1f s ago", snap.seconds_since_heard);
+            details += heard;
+        }
+        ImGui::TextDisabled("%s", details.c_str());
+    }
     const auto& c = snap.counters;
-    ImGui::TextDisabled("received %zu  played %zu  rejected %zu  pauses %zu  resumes %zu  errors %zu  bytes in %llu out %llu",
-                        c.packets_received, c.packets_played, c.packets_rejected, c.pauses, c.resumes, c.errors,
-                        static_cast<unsigned long long>(c.bytes_received), static_cast<unsigned long long>(c.bytes_sent));
+    ImGui::TextDisabled(
+        "received %zu  played %zu  rejected %zu  pauses %zu  resumes %zu  errors %zu  bytes in "
+        "%llu out %llu",
+        c.packets_received, c.packets_played, c.packets_rejected, c.pauses, c.resumes, c.errors,
+        static_cast<unsigned long long>(c.bytes_received),
+        static_cast<unsigned long long>(c.bytes_sent));
+}
+
+void NetworkPanel::drawStreamMode() {
+    auto& s = session_.settings;
+    auto& encoding = session_.encoding;
+    static constexpr const char* kModes[] = {"full (the paper's packets)", "changes", "keyframes"};
+    int mode = static_cast<int>(encoding.mode);
+    ImGui::SetNextItemWidth(ImGui::GetFontSize() * 11);
+    if (ImGui::Combo("Stream mode", &mode, kModes, 3))
+        encoding.mode = static_cast<stream::StreamMode>(mode);
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Offered to the server in a hello; a paper-only server still sends the paper's "
+            "packets.\nchanges: only AUs whose value changed; keyframes: a timed key frame only "
+            "when interpolation would miss by more than the tolerance (docs/protocol.md)");
+    if (encoding.mode == stream::StreamMode::Keyframes && session_.use_demo_server) {
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 5);
+        ImGui::InputDouble("Tolerance", &encoding.tolerance, 0.0, 0.0, "%.3f");
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("The demo server's largest miss, in AU intensity (0..1]");
+    }
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(ImGui::GetFontSize() * 5);
+    ImGui::InputDouble("Silence Timeout", &s.silence_timeout_seconds, 0.0, 0.0, "%.1f");
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Seconds without a byte from the server, while waiting for the stream, after which "
+            "the connection is taken for dead (0 never)");
 }
 
 void NetworkPanel::drawLog() {
@@ -89,7 +166,8 @@ void NetworkPanel::drawLog() {
     const auto& snap = session_.snapshot();
     if (snap.log_dropped > 0) {
         ImGui::SameLine();
-        ImGui::TextDisabled("(%llu older lines not kept)", static_cast<unsigned long long>(snap.log_dropped));
+        ImGui::TextDisabled("(%llu older lines not kept)",
+                            static_cast<unsigned long long>(snap.log_dropped));
     }
     ImGui::BeginChild("##log", ImVec2(0, 0), true, ImGuiWindowFlags_HorizontalScrollbar);
     for (const auto& entry : snap.log) {
@@ -103,10 +181,12 @@ void NetworkPanel::drawLog() {
         ImVec4 colour = ImGui::GetStyleColorVec4(ImGuiCol_Text);
         if (entry.kind == stream::LogKind::Error) colour = ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
         if (entry.kind == stream::LogKind::Control) colour = ImVec4(0.55f, 0.75f, 1.0f, 1.0f);
-        if (entry.kind == stream::LogKind::Info) colour = ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled);
+        if (entry.kind == stream::LogKind::Info)
+            colour = ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled);
         ImGui::TextColored(colour, "%s", text.c_str());
     }
-    if (auto_scroll_ && ImGui::GetScrollY() >= ImGui::GetScrollMaxY() - 1.0f) ImGui::SetScrollHereY(1.0f);
+    if (auto_scroll_ && ImGui::GetScrollY() >= ImGui::GetScrollMaxY() - 1.0f)
+        ImGui::SetScrollHereY(1.0f);
     ImGui::EndChild();
 }
 
@@ -132,12 +212,12 @@ void NetworkPanel::drawStatistics(SuiteState& state) {
         }
         ImGui::EndPopup();
     }
-    ImGuiTableFlags flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_ScrollY |
-                            ImGuiTableFlags_SizingFixedFit;
+    ImGuiTableFlags flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV |
+                            ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingFixedFit;
     if (!ImGui::BeginTable("##table5", 8, flags)) return;
     ImGui::TableSetupScrollFreeze(0, 1);
-    for (const char* heading : {"expression", "packet", "received", "played", "bytes", "receive s", "playback s",
-                                "bandwidth"}) {
+    for (const char* heading : {"expression", "packet", "received", "played", "bytes", "receive s",
+                                "playback s", "bandwidth"}) {
         ImGui::TableSetupColumn(heading);
     }
     ImGui::TableHeadersRow();

@@ -1,7 +1,8 @@
 #pragma once
-// Network console: the remote player's Figure 4 fields, START and STOP, the connection state, a
-// scrolling log of packets and control codes with a filter, and the Table 5 statistics with an
-// export to CSV.
+// Network console: the remote player's Figure 4 fields, the stream mode it offers (the paper's,
+// changes or keyframes) and its silence timeout; START, STOP and RECONNECT (after a failed
+// session); the connection state; a scrolling log of packets and control codes with a filter;
+// and the Table 5 statistics with an export to CSV.
 
 #include <imgui.h>
 
@@ -12,17 +13,20 @@ namespace facsimile::ui {
 class StreamSession;
 
 class NetworkPanel : public Panel {
-public:
+  public:
     explicit NetworkPanel(StreamSession& session) : session_(session) { zone = Zone::Bottom; }
     const char* title() const override { return "Network"; }
     void draw(SuiteState& state) override;
 
-private:
+  private:
     void drawSettings(SuiteState& state);
+    void drawStreamMode();
     void drawLog();
     void drawStatistics(SuiteState& state);
     StreamSession& session_;
     char host_[128] = "127.0.0.1";
+    char demo_source_[512] = "";
+    bool fields_loaded_ = false;
     ImGuiTextFilter filter_;
     bool auto_scroll_ = true;
     char csv_path_[512] = "table5.csv";

@@ -1,10 +1,13 @@
 #include "ui/settings.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -25,6 +28,7 @@ Zone zoneFromName(const std::string& name, const std::string& field) {
     throw std::runtime_error(field + ": '" + name + "' is not one of left, right, bottom, centre");
 }
 
+/// Reads a boolean, string or list of strings when present.
 template <typename T>
 void readIf(const json& object, const char* key, T& out, const std::string& path) {
     if (!object.contains(key)) return;
@@ -33,6 +37,30 @@ void readIf(const json& object, const char* key, T& out, const std::string& path
     } catch (const json::exception&) {
         throw std::runtime_error(path + key + ": has the wrong type");
     }
+}
+
+/// Reads a number when present, clamped to low..high. Read as a double and clamped before it is
+/// converted, so no value in the file can overflow a float or an int.
+template <typename T>
+void readNumberIf(const json& object, const char* key, T& out, double low, double high,
+                  const std::string& path) {
+    if (!object.contains(key)) return;
+    const json& value = object.at(key);
+    if (!value.is_number()) throw std::runtime_error(path + key + ": must be a number");
+    const double clamped = std::clamp(value.get<double>(), low, high);
+    if constexpr (std::is_integral_v<T>) {
+        out = static_cast<T>(std::lround(clamped));
+    } else {
+        out = static_cast<T>(clamped);
+    }
+}
+
+/// The object at `key` when present, else nullptr; throws when it is not an object.
+const json* objectIf(const json& parent, const char* key) {
+    const auto it = parent.find(key);
+    if (it == parent.end()) return nullptr;
+    if (!it->is_object()) throw std::runtime_error(std::string(key) + ": must be an object");
+    return &*it;
 }
 
 }  // namespace
@@ -76,24 +104,36 @@ Settings settingsFromJson(const std::string& text) {
         j = json::parse(text);
     } catch (const json::parse_error& e) {
         throw std::runtime_error("not valid JSON at byte " + std::to_string(e.byte));
+    } catch (const json::exception& e) {
+        // A number too large for a double ("1e400") is out_of_range, not a parse_error.
+        throw std::runtime_error(std::string("not valid JSON: ") + e.what());
     }
     if (!j.is_object()) throw std::runtime_error("the top level must be an object");
-    if (j.value("format", std::string()) != kFormat) throw std::runtime_error("format: must be \"facsimile.settings\"");
-    if (!j.contains("version") || !j["version"].is_number_integer()) throw std::runtime_error("version: is missing");
-    if (j["version"].get<int>() > kVersion) throw std::runtime_error("version: written by a newer facsimile");
+    const auto format = j.find("format");
+    if (format == j.end() || !format->is_string() || format->get<std::string>() != kFormat)
+        throw std::runtime_error("format: must be \"facsimile.settings\"");
+    const auto version = j.find("version");
+    if (version == j.end()) throw std::runtime_error("version: is missing");
+    if (!version->is_number_integer()) throw std::runtime_error("version: must be a whole number");
+    if (version->is_number_unsigned() ? version->get<std::uint64_t>() > kVersion
+                                      : version->get<std::int64_t>() > kVersion)
+        throw std::runtime_error("version " + version->dump() +
+                                 " was written by a newer facsimile (this one reads version " +
+                                 std::to_string(kVersion) + ")");
+    if (version->get<std::int64_t>() < 1)
+        throw std::runtime_error("version: " + version->dump() + " is not a valid version");
     Settings s;
-    if (j.contains("layout")) {
-        const json& l = j["layout"];
-        if (!l.is_object()) throw std::runtime_error("layout: must be an object");
-        readIf(l, "left_width", s.layout.left_width, "layout.");
-        readIf(l, "right_width", s.layout.right_width, "layout.");
-        readIf(l, "bottom_height", s.layout.bottom_height, "layout.");
+    constexpr double kMaxPixels = 16384;
+    if (const json* l = objectIf(j, "layout")) {
+        readNumberIf(*l, "left_width", s.layout.left_width, 0, kMaxPixels, "layout.");
+        readNumberIf(*l, "right_width", s.layout.right_width, 0, kMaxPixels, "layout.");
+        readNumberIf(*l, "bottom_height", s.layout.bottom_height, 0, kMaxPixels, "layout.");
     }
-    if (j.contains("panels")) {
-        if (!j["panels"].is_object()) throw std::runtime_error("panels: must be an object");
-        for (auto it = j["panels"].begin(); it != j["panels"].end(); ++it) {
+    if (const json* panels = objectIf(j, "panels")) {
+        for (auto it = panels->begin(); it != panels->end(); ++it) {
             std::string path = "panels." + it.key() + ".";
-            if (!it.value().is_object()) throw std::runtime_error(path + ": must be an object");
+            if (!it.value().is_object())
+                throw std::runtime_error("panels." + it.key() + ": must be an object");
             PanelPlacement p;
             std::string zone = "left";
             readIf(it.value(), "zone", zone, path);
@@ -103,18 +143,16 @@ Settings settingsFromJson(const std::string& text) {
             s.panels[it.key()] = p;
         }
     }
-    if (j.contains("window")) {
-        readIf(j["window"], "width", s.window_width, "window.");
-        readIf(j["window"], "height", s.window_height, "window.");
-        s.window_width = std::clamp(s.window_width, 640, 16384);
-        s.window_height = std::clamp(s.window_height, 480, 16384);
+    if (const json* window = objectIf(j, "window")) {
+        readNumberIf(*window, "width", s.window_width, 640, kMaxPixels, "window.");
+        readNumberIf(*window, "height", s.window_height, 480, kMaxPixels, "window.");
     }
-    readIf(j, "ui_scale", s.ui_scale, "");
+    readNumberIf(j, "ui_scale", s.ui_scale, -4.0, 4.0, "");
     if (s.ui_scale != 0.0f) s.ui_scale = std::clamp(s.ui_scale, 0.5f, 4.0f);
-    if (j.contains("render")) {
-        readIf(j["render"], "wireframe", s.wireframe, "render.");
-        readIf(j["render"], "muscle_overlay", s.muscle_overlay, "render.");
-        readIf(j["render"], "heat_map", s.heat_map, "render.");
+    if (const json* render = objectIf(j, "render")) {
+        readIf(*render, "wireframe", s.wireframe, "render.");
+        readIf(*render, "muscle_overlay", s.muscle_overlay, "render.");
+        readIf(*render, "heat_map", s.heat_map, "render.");
     }
     readIf(j, "symmetry_lock", s.symmetry_lock, "");
     readIf(j, "recent_files", s.recent_files, "");

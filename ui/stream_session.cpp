@@ -21,16 +21,40 @@ void PausableClock::setPaused(bool paused) {
     paused_ = paused;
 }
 
+namespace {
+
+/// One status line for a failure to start or reconnect.
+std::string startFailure(const char* what, const std::exception& error) {
+    std::string message = std::string("Cannot ") + what + ":";
+    if (const auto* settings = dynamic_cast<const stream::SettingsError*>(&error)) {
+        for (const auto& problem : settings->problems())
+            message += " " + problem.field + ": " + problem.message + ";";
+        return message;
+    }
+    return message + " " + error.what();
+}
+
+}  // namespace
+
 bool StreamSession::start(SuiteState& state) {
     stop();
     try {
+        settings.extensions.clear();
+        if (encoding.mode != stream::StreamMode::Full) settings.extensions.push_back(encoding.mode);
         if (use_demo_server) {
+            stream::StreamSource source =
+                demo_source.empty() ? stream::basicExpressionsSource(state.data.expressions)
+                                    : stream::loadSource(demo_source, &state.data.expressions);
             stream::ServerSettings server_settings;
             server_settings.host = "127.0.0.1";
             server_settings.port = 0;  // any free port: several suites may run at once
             server_settings.loop = demo_loop;
-            demo_ = std::make_unique<stream::Server>(stream::basicExpressionsSource(state.data.expressions),
-                                                     server_settings);
+            server_settings.encoding = encoding;
+            // The extensions time their frames: an untimed script is paced at one packet per
+            // Player Speed, the pace the paper's player shows it at.
+            if (encoding.mode != stream::StreamMode::Full && !source.timed)
+                server_settings.rate_hz = 1000.0 / settings.speed_ms;
+            demo_ = std::make_unique<stream::Server>(std::move(source), server_settings);
             demo_->start();
             settings.host = "127.0.0.1";
             settings.port = demo_->port();
@@ -42,16 +66,33 @@ bool StreamSession::start(SuiteState& state) {
         state.setStatus("Connecting to " + settings.host + ":" + std::to_string(settings.port) +
                         (use_demo_server ? " (the local demo server)" : ""));
         return true;
-    } catch (const stream::SettingsError& e) {
-        std::string message = "Cannot start:";
-        for (const auto& problem : e.problems()) message += " " + problem.field + ": " + problem.message + ";";
-        state.setStatus(message, true);
     } catch (const std::exception& e) {
-        state.setStatus(std::string("Cannot start: ") + e.what(), true);
+        state.setStatus(startFailure("start", e), true);
     }
     player_.reset();
     demo_.reset();
     return false;
+}
+
+bool StreamSession::canReconnect() const {
+    return player_ && snapshot_.connection == stream::ConnectionState::Failed;
+}
+
+bool StreamSession::reconnect(SuiteState& state) {
+    if (!canReconnect()) return false;
+    try {
+        std::unique_ptr<stream::Player> next = player_->reconnect();
+        next->start();
+        player_ = std::move(next);
+        snapshot_ = player_->snapshot();
+        clock_.setPaused(false);
+        state.setStatus("Reconnecting to " + snapshot_.server + " (session " +
+                        std::to_string(snapshot_.session) + ")");
+        return true;
+    } catch (const std::exception& e) {
+        state.setStatus(startFailure("reconnect", e), true);
+        return false;
+    }
 }
 
 void StreamSession::stop() {
@@ -65,7 +106,9 @@ void StreamSession::stop() {
     clock_.setPaused(false);
 }
 
-void StreamSession::togglePause() { clock_.setPaused(!clock_.paused()); }
+void StreamSession::togglePause() {
+    clock_.setPaused(!clock_.paused());
+}
 
 void StreamSession::update(SuiteState& state) {
     if (!player_) return;
@@ -82,7 +125,8 @@ void StreamSession::update(SuiteState& state) {
     const auto& channels = player_->channels().channels();
     std::vector<float> values(state.activations.size(), 0.0f);
     for (std::size_t i = 0; i < channels.size() && i < frame.activations.size(); ++i) {
-        if (auto index = state.model.rig.channelIndex(channels[i].name)) values[*index] = frame.activations[i];
+        if (auto index = state.model.rig.channelIndex(channels[i].name))
+            values[*index] = frame.activations[i];
     }
     if (values != state.activations) state.setActivations(values);
 }
@@ -96,6 +140,12 @@ std::string StreamSession::summary() const {
     return text;
 }
 
-std::string StreamSession::demoAddress() const { return demo_ ? demo_->address() : std::string(); }
+std::string StreamSession::demoAddress() const {
+    return demo_ ? demo_->address() : std::string();
+}
+
+std::vector<stream::ClientStatus> StreamSession::demoClients() const {
+    return demo_ ? demo_->clients() : std::vector<stream::ClientStatus>{};
+}
 
 }  // namespace facsimile::ui

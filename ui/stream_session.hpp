@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "stream/clock.hpp"
+#include "stream/encoding.hpp"
 #include "stream/player.hpp"
 #include "stream/server.hpp"
 
@@ -19,27 +20,40 @@ struct SuiteState;
 
 /// Steady time that stands still while paused.
 class PausableClock final : public stream::Clock {
-public:
+  public:
     time_point now() const override;
     void setPaused(bool paused);
     bool paused() const { return paused_; }
 
-private:
+  private:
     bool paused_ = false;
     time_point paused_at_{};
     duration paused_total_{0};
 };
 
 class StreamSession {
-public:
+  public:
     stream::PlayerSettings settings;
-    bool use_demo_server = true;  ///< serve the six basic expressions from inside the suite
+    bool use_demo_server = true;  ///< serve a stream from inside the suite, on loopback
     bool demo_loop = true;
+    /// What the demo server sends: a script or an OpenFace CSV; empty for the six basic
+    /// expressions of Table 4.
+    std::string demo_source;
+    /// The mode the player offers in its hello and the demo server grants (docs/protocol.md,
+    /// "Extensions"): full is the paper's protocol, with no hello at all. The tolerance and step
+    /// are the demo server's encoder settings.
+    stream::EncoderSettings encoding;
 
     /// Starts the demo server when asked, then the player. Problems (bad settings, a port in
     /// use) are reported in the status bar and returned as false.
     bool start(SuiteState& state);
     void stop();
+    /// After a session that failed (a dead or restarted server, a silence timeout): a new session
+    /// to the same server, starting from the face the failed one shows now, its log saying so.
+    /// Until then the failed session plays what it received; what it has not played yet when the
+    /// user reconnects is dropped.
+    bool reconnect(SuiteState& state);
+    bool canReconnect() const;
     /// Pauses or resumes playback (not the connection).
     void togglePause();
     bool paused() const { return clock_.paused(); }
@@ -51,8 +65,10 @@ public:
     /// The snapshot's connection state in words, for the status bar.
     std::string summary() const;
     std::string demoAddress() const;
+    /// The demo server's clients, for the panel (empty without a demo server).
+    std::vector<stream::ClientStatus> demoClients() const;
 
-private:
+  private:
     PausableClock clock_;
     std::unique_ptr<stream::Server> demo_;
     std::unique_ptr<stream::Player> player_;

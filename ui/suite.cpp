@@ -153,6 +153,8 @@ int runSuite(const SuiteOptions& options) {
             state.library_path = facs::defaultLibraryPath();
             state.setStatus("No AU library yet: record AUs from the sliders and save");
         }
+        stream.demo_source = options.stream_source;
+        if (auto mode = stream::parseStreamMode(options.stream_mode)) stream.encoding.mode = *mode;
         if (options.stream) stream.start(state);
         if (!options.expression.empty()) {
             try {

@@ -1,7 +1,11 @@
 #include "face/rig.hpp"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
+#include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -16,6 +20,28 @@ namespace {
 using nlohmann::json;
 
 constexpr int kSupportedVersion = 1;
+
+/// A JSON number as a float, or nullopt when it is not a number or does not fit in a float
+/// (converting such a double would be undefined behaviour).
+std::optional<float> asFloat(const json& value) {
+    if (!value.is_number()) return std::nullopt;
+    const double d = value.get<double>();
+    if (!std::isfinite(d) || std::abs(d) > static_cast<double>(std::numeric_limits<float>::max()))
+        return std::nullopt;
+    return static_cast<float>(d);
+}
+
+/// A JSON whole number in 0..INT_MAX (a vertex index), or nullopt.
+std::optional<int> asIndex(const json& value) {
+    if (value.is_number_unsigned())
+        return value.get<std::uint64_t>() <= static_cast<std::uint64_t>(INT_MAX)
+                   ? std::optional<int>(static_cast<int>(value.get<std::uint64_t>()))
+                   : std::nullopt;
+    if (value.is_number_integer() && value.get<std::int64_t>() >= 0 &&
+        value.get<std::int64_t>() <= INT_MAX)
+        return static_cast<int>(value.get<std::int64_t>());
+    return std::nullopt;
+}
 
 // Reads fields of one JSON object, naming `origin` and the path of the field in every error.
 class FieldReader {
@@ -42,9 +68,9 @@ public:
     float number(const std::string& field) const {
         const json& value = get(field);
         if (!value.is_number()) fail(field, "must be a number");
-        double d = value.get<double>();
-        if (!std::isfinite(d)) fail(field, "must be finite");
-        return static_cast<float>(d);
+        const std::optional<float> f = asFloat(value);
+        if (!f) fail(field, value.dump() + " is too large");
+        return *f;
     }
 
     float positive(const std::string& field) const {
@@ -73,8 +99,9 @@ public:
         glm::vec3 v{};
         for (int i = 0; i < 3; ++i) {
             if (!value[i].is_number()) fail(field, "must be an array of 3 numbers");
-            v[i] = value[i].get<float>();
-            if (!std::isfinite(v[i])) fail(field, "must be finite");
+            const std::optional<float> f = asFloat(value[i]);
+            if (!f) fail(field, value[i].dump() + " is too large");
+            v[i] = *f;
         }
         return v;
     }
@@ -92,10 +119,9 @@ public:
         const json& value = get(field);
         if (!value.is_array()) fail(field, "must be an array of vertex indices");
         for (const auto& item : value) {
-            if (!item.is_number_integer() || item.get<long>() < 0) {
-                fail(field, "must be an array of vertex indices (whole numbers >= 0)");
-            }
-            out.push_back(item.get<int>());
+            const std::optional<int> index = asIndex(item);
+            if (!index) fail(field, "must be an array of vertex indices (whole numbers >= 0)");
+            out.push_back(*index);
         }
         return out;
     }
@@ -134,11 +160,11 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
     c.kind = parseKind(named);
     c.description = named.textOr("description", "");
     const json& range = named.get("range");
-    if (!range.is_array() || range.size() != 2 || !range[0].is_number() || !range[1].is_number()) {
+    if (!range.is_array() || range.size() != 2 || !asFloat(range[0]) || !asFloat(range[1])) {
         named.fail("range", "must be [min, max]");
     }
-    c.min_value = range[0].get<float>();
-    c.max_value = range[1].get<float>();
+    c.min_value = *asFloat(range[0]);
+    c.max_value = *asFloat(range[1]);
     if (!(c.min_value < c.max_value)) named.fail("range", "min must be less than max");
     if (c.min_value > 0 || c.max_value < 0) named.fail("range", "must contain 0 (the rest pose)");
     if (named.has("parts")) {
@@ -185,7 +211,9 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             m.major_axis = named.direction("major_axis");
             m.normal = named.direction("normal");
             // Keep the frame orthonormal even when the file's axes are a little off.
-            m.normal = glm::normalize(m.normal - glm::dot(m.normal, m.major_axis) * m.major_axis);
+            const glm::vec3 across = m.normal - glm::dot(m.normal, m.major_axis) * m.major_axis;
+            if (glm::length(across) < 1e-3f) named.fail("normal", "must not be parallel to major_axis");
+            m.normal = glm::normalize(across);
             m.semi_major = named.positive("semi_major");
             m.semi_minor = named.positive("semi_minor");
             m.depth = named.positive("depth");
@@ -229,16 +257,16 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
                 named.fail("mouth_line", "must be an array of at least 2 [x, y] points");
             }
             for (const auto& point : line) {
-                if (!point.is_array() || point.size() != 2 || !point[0].is_number() ||
-                    !point[1].is_number()) {
+                if (!point.is_array() || point.size() != 2 || !asFloat(point[0]) ||
+                    !asFloat(point[1])) {
                     named.fail("mouth_line", "must be an array of at least 2 [x, y] points");
                 }
-                float x = point[0].get<float>();
+                float x = *asFloat(point[0]);
                 if (!m.mouth_line_x.empty() && x <= m.mouth_line_x.back()) {
                     named.fail("mouth_line", "x must increase from point to point");
                 }
                 m.mouth_line_x.push_back(x);
-                m.mouth_line_y.push_back(point[1].get<float>());
+                m.mouth_line_y.push_back(*asFloat(point[1]));
             }
             m.follow_vertices = named.indices("follow_vertices");
             m.anchor_vertices = named.indices("anchor_vertices");
@@ -247,7 +275,7 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
                 if (!weights.is_object()) named.fail("part_weights", "must map part names to weights");
                 for (auto it = weights.begin(); it != weights.end(); ++it) {
                     if (!it.value().is_number()) named.fail("part_weights." + it.key(), "must be a number");
-                    float w = it.value().get<float>();
+                    const float w = asFloat(it.value()).value_or(-1.0f);
                     if (!(w >= 0 && w <= 1)) named.fail("part_weights." + it.key(), "must be within 0..1");
                     m.part_weights[it.key()] = w;
                 }
@@ -284,16 +312,21 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
         document = json::parse(json_text);
     } catch (const json::parse_error& e) {
         throw RigError(origin + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+    } catch (const json::exception& e) {
+        // A number too large for a double ("1e400") is out_of_range, not a parse_error.
+        throw RigError(origin + ": not valid JSON: " + e.what());
     }
     FieldReader top(document, origin, "");
     if (top.text("format") != "facsimile.rig") top.fail("format", "must be \"facsimile.rig\"");
     const json& version = top.get("version");
     if (!version.is_number_integer()) top.fail("version", "must be a whole number");
-    if (version.get<int>() > kSupportedVersion) {
-        top.fail("version", std::to_string(version.get<int>()) +
+    if (version.is_number_unsigned() ? version.get<std::uint64_t>() > kSupportedVersion
+                                     : version.get<std::int64_t>() > kSupportedVersion) {
+        top.fail("version", version.dump() +
                                 " was written by a newer facsimile (this one reads up to " +
                                 std::to_string(kSupportedVersion) + ")");
     }
+    if (version.get<std::int64_t>() < 1) top.fail("version", version.dump() + " is not a valid version");
     const json& channels = top.get("channels");
     if (!channels.is_array() || channels.empty()) top.fail("channels", "must be a non-empty array");
     Rig rig;
@@ -310,10 +343,9 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
         const json& landmarks = top.get("landmarks");
         if (!landmarks.is_object()) top.fail("landmarks", "must map names to vertex indices");
         for (auto it = landmarks.begin(); it != landmarks.end(); ++it) {
-            if (!it.value().is_number_integer() || it.value().get<long>() < 0) {
-                top.fail("landmarks." + it.key(), "must be a vertex index (a whole number >= 0)");
-            }
-            rig.landmarks_[it.key()] = it.value().get<int>();
+            const std::optional<int> index = asIndex(it.value());
+            if (!index) top.fail("landmarks." + it.key(), "must be a vertex index (a whole number >= 0)");
+            rig.landmarks_[it.key()] = *index;
         }
     }
     return rig;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -316,7 +317,10 @@ class RuleReader {
         if (!value->is_number())
             throw error(field, "expected a number, got " + detail::describeValue(*value));
         const double number = value->get<double>();
-        if (!std::isfinite(number)) throw error(field, value->dump() + " is not a finite number");
+        // Beyond a float's range the conversion would be undefined behaviour.
+        if (!std::isfinite(number) ||
+            std::abs(number) > static_cast<double>(std::numeric_limits<float>::max()))
+            throw error(field, value->dump() + " is not a finite number");
         return static_cast<float>(number);
     }
 

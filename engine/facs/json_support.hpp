@@ -19,9 +19,10 @@ namespace facsimile::facs::detail {
 
 using Json = nlohmann::ordered_json;
 
-/// A JSON string literal for messages and paths: "12" -> "\"12\"".
+/// A JSON string literal for messages and paths: "12" -> "\"12\"". Never throws: bytes that are
+/// not UTF-8 (a script in Latin-1, say) are shown as U+FFFD.
 inline std::string jsonQuoted(std::string_view text) {
-    return Json(std::string(text)).dump();
+    return Json(std::string(text)).dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 
 /// A short rendering of a value for messages: 7.0, "x", {...}.
@@ -116,11 +117,15 @@ int checkHeader(const Json& root, const std::string& origin, std::string_view fo
     if (version_field == root.end()) throw Error(origin + ": version: missing");
     if (!version_field->is_number_integer())
         throw Error(origin + ": " + typeMessage("version", "an integer", *version_field));
-    const auto version = version_field->get<long long>();
+    // A huge version reads as unsigned; it is simply newer than this one.
+    const long long version = version_field->is_number_unsigned() &&
+                                      version_field->get<unsigned long long>() > 1000000000ULL
+                                  ? 1000000000LL
+                                  : version_field->get<long long>();
     if (version < 1)
-        throw Error(origin + ": version: " + std::to_string(version) + " is not a valid version");
+        throw Error(origin + ": version: " + version_field->dump() + " is not a valid version");
     if (version > supported_version)
-        throw Error(origin + ": version " + std::to_string(version) +
+        throw Error(origin + ": version " + version_field->dump() +
                     " was written by a newer facsimile (this one reads version " +
                     std::to_string(supported_version) + ")");
     return static_cast<int>(version);

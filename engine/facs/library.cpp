@@ -79,7 +79,9 @@ AuLibrary AuLibrary::parse(std::string_view json_text, const std::string& origin
             if (std::string why = checkActivation(channels, m.key(), value, m.value().dump());
                 !why.empty())
                 throw error(value_path, why);
-            if (value != 0.0) entry.muscles[m.key()] = static_cast<float>(value);
+            // In the channel's range, so it fits a float; a value too small for one reads as 0.
+            if (const auto activation = static_cast<float>(value); activation != 0.0f)
+                entry.muscles[m.key()] = activation;
         }
         library.entries_.emplace(entry.key, std::move(entry));
     }

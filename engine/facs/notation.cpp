@@ -43,7 +43,7 @@ class Parser {
     Expression parse() {
         Expression expression;
         skipSpace();
-        const bool braced = peek() == '{';
+        const bool braced = !atEnd() && peek() == '{';
         const std::size_t open_position = pos_;
         if (braced) {
             ++pos_;

@@ -1,5 +1,7 @@
 #include "render/offscreen_renderer.hpp"
 
+#include <epoxy/gl.h>
+
 namespace facsimile::render {
 
 OffscreenRenderer::OffscreenRenderer(const face::FaceModel& model)
@@ -7,13 +9,24 @@ OffscreenRenderer::OffscreenRenderer(const face::FaceModel& model)
 
 Image OffscreenRenderer::render(std::span<const float> activations, const OrbitCamera& camera,
                                 const RenderOptions& options, int width, int height) {
+    drawFrame(activations, camera, options, width, height);
+    return Image{target_.width(), target_.height(), target_.readPixels()};
+}
+
+void OffscreenRenderer::draw(std::span<const float> activations, const OrbitCamera& camera,
+                             const RenderOptions& options, int width, int height) {
+    drawFrame(activations, camera, options, width, height);
+    glFinish();
+}
+
+void OffscreenRenderer::drawFrame(std::span<const float> activations, const OrbitCamera& camera,
+                                  const RenderOptions& options, int width, int height) {
     model_.deform(activations, positions_, normals_);
     renderer_.setPose(positions_, normals_);
     target_.resize(width, height);
     target_.bind();
     renderer_.draw(camera, options, target_.width(), target_.height());
     target_.resolve();
-    return Image{target_.width(), target_.height(), target_.readPixels()};
 }
 
 }  // namespace facsimile::render

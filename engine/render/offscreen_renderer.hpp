@@ -22,10 +22,17 @@ public:
     /// bad activations.
     Image render(std::span<const float> activations, const OrbitCamera& camera, const RenderOptions& options,
                  int width, int height);
+    /// The same frame without reading it back: deforms, draws, resolves and waits for the GPU
+    /// (glFinish). What a display loop pays per frame; for benchmarks.
+    void draw(std::span<const float> activations, const OrbitCamera& camera, const RenderOptions& options,
+              int width, int height);
 
     std::string rendererName() const { return context_.renderer(); }
 
 private:
+    void drawFrame(std::span<const float> activations, const OrbitCamera& camera, const RenderOptions& options,
+                   int width, int height);
+
     const face::FaceModel& model_;
     OffscreenContext context_;
     FaceRenderer renderer_;

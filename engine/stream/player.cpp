@@ -7,11 +7,14 @@
 #include <deque>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <thread>
 #include <utility>
 
 #include "facs/evaluate.hpp"
+#include "stream/encoding.hpp"
+#include "stream/interpolation.hpp"
 
 namespace facsimile::stream {
 
@@ -29,6 +32,15 @@ constexpr auto kStopFlushTimeout = std::chrono::milliseconds(500);
 constexpr double kFillSampleSeconds = 0.005;
 constexpr std::size_t kMaxFillSamples = 12000;
 constexpr std::size_t kMaxFlowEvents = 1000;
+/// The first bytes of a connection, kept while no packet has come, so that a server that says
+/// something in words and closes (a refusal: "server full: ...") is quoted in the failure.
+constexpr std::size_t kMaxPreambleBytes = 256;
+
+std::string_view trimmed(std::string_view text) {
+    const std::size_t first = text.find_first_not_of(" \t\r\n\f\v");
+    if (first == std::string_view::npos) return {};
+    return text.substr(first, text.find_last_not_of(" \t\r\n\f\v") - first + 1);
+}
 
 std::string problemList(const std::vector<SettingsProblem>& problems) {
     std::string text = "invalid player settings: ";
@@ -49,6 +61,8 @@ struct KeyFrame {
     std::string refined;    ///< blender output, FACS notation
     std::vector<float> muscles;
     std::size_t bytes{0};
+    Clock::duration duration{};      ///< the transition into it
+    std::uint64_t packet_number{0};  ///< its data packet on the connection, from 1
 };
 
 struct PendingEvent {
@@ -90,6 +104,20 @@ std::vector<SettingsProblem> validate(const PlayerSettings& settings) {
              range("Server Buffer Threshold", settings.threshold_percent, 1, 100, "%")});
     if (!(settings.link_bits_per_second > 0.0))
         problems.push_back({"Link", "the link speed must be positive"});
+    if (!(settings.silence_timeout_seconds >= 0.0 &&
+          settings.silence_timeout_seconds <= PlayerSettings::kMaxSilenceTimeoutSeconds))
+        problems.push_back(
+            {"Silence Timeout",
+             "Silence Timeout " + facs::formatNumber(static_cast<float>(std::clamp(
+                                      settings.silence_timeout_seconds, -1e9, 1e9))) +
+                 " s is outside 0.." +
+                 facs::formatNumber(static_cast<float>(PlayerSettings::kMaxSilenceTimeoutSeconds)) +
+                 " s (0 never times out)"});
+    for (StreamMode mode : settings.extensions)
+        if (mode == StreamMode::Full)
+            problems.push_back({"Extensions",
+                                "'full' is the paper's protocol, not an extension to offer "
+                                "(offer changes or keyframes)"});
     return problems;
 }
 
@@ -116,8 +144,10 @@ std::string_view connectionStateName(ConnectionState state) {
 
 class Player::Impl {
   public:
-    Impl(PlayerSettings settings_in, PlayerResources resources_in, const Clock& clock_in)
-        : settings(std::move(settings_in)),
+    Impl(PlayerSettings settings_in, PlayerResources resources_in, const Clock& clock_in,
+         std::optional<SessionContinuation> continuation_in)
+        : continuation(std::move(continuation_in)),
+          settings(std::move(settings_in)),
           resources(std::move(resources_in)),
           clock(clock_in),
           epoch(clock_in.now()),
@@ -129,12 +159,25 @@ class Player::Impl {
                 {"Use Co-Occurrence Rules", "rules are enabled but none were loaded"});
         if (resources.library.channels().empty())
             problems.push_back({"AU library", "the AU library has no muscle channels"});
+        if (continuation && continuation->activations.size() != resources.library.channels().size())
+            problems.push_back({"Continuation", "the face to continue has " +
+                                                    std::to_string(continuation->activations.size()) +
+                                                    " activations for " +
+                                                    std::to_string(resources.library.channels().size()) +
+                                                    " channels"});
         if (!problems.empty()) throw SettingsError(std::move(problems));
         if (resources.names)
             for (const facs::NamedExpression& named : resources.names->entries())
                 names_by_packet.emplace(facs::formatPacket(named.expression), named.name);
         frame.activations.assign(resources.library.channels().size(), 0.0f);
-        from = to = frame.activations;
+        chain = TransitionChain(frame.activations.size());
+        if (continuation) {
+            // Jump to the earlier session's face at once: the first key frame starts from there.
+            std::optional<Transition> start = Transition{continuation->activations, {}};
+            chain.advance(
+                clock.now(), [&] { return std::exchange(start, std::nullopt); }, {});
+            frame.activations = chain.values();
+        }
     }
 
     ~Impl() { shutdown(); }
@@ -195,7 +238,11 @@ class Player::Impl {
             if (started) throw std::logic_error("Player::start() called twice");
             started = true;
             connection = ConnectionState::Connecting;
-            addLog(LogDirection::Local, LogKind::Info, "connecting to " + server);
+            addLog(LogDirection::Local, LogKind::Info,
+                   continuation ? "reconnecting to " + server + " (session " +
+                                      std::to_string(continuation->session) + ") after: " +
+                                      continuation->reason
+                                : "connecting to " + server);
             touch();
         }
         work.emplace(asio::make_work_guard(io));
@@ -259,11 +306,63 @@ class Player::Impl {
         expect_since = std::chrono::steady_clock::now();
         {
             std::lock_guard lock(mutex);
+            last_heard = expect_since;
             connection = ConnectionState::Streaming;
             addLog(LogDirection::Local, LogKind::Info, "connected to " + server);
             touch();
         }
+        decoder = StreamDecoder(paperDuration());
+        if (!settings.extensions.empty()) sendHello();
         startRead();
+        watchSilence();
+    }
+
+    // ---- silence timeout (reader thread) -----------------------------------------------------
+    /// Arms the silence timer for a timeout after the server was last heard from. It fires at
+    /// most once per timeout, so reading costs nothing extra.
+    void watchSilence() {
+        if (settings.silence_timeout_seconds <= 0.0 || silence_timer_armed || socket_closed ||
+            end_received || stopping)
+            return;
+        SteadyTime heard;
+        {
+            std::lock_guard lock(mutex);
+            heard = last_heard;
+        }
+        silence_timer_armed = true;
+        silence_timer.expires_at(heard + silenceTimeout());
+        silence_timer.async_wait([this](asio::error_code ec) {
+            silence_timer_armed = false;
+            if (!ec) onSilence();
+        });
+    }
+
+    void onSilence() {
+        if (socket_closed || end_received || stopping) return;
+        const SteadyTime now = std::chrono::steady_clock::now();
+        bool waiting = false;
+        SteadyTime heard;
+        {
+            std::lock_guard lock(mutex);
+            // Paused by flow control, the server is rightly silent: the clock restarts at {-3}.
+            waiting = !paused;
+            if (!waiting) last_heard = now;
+            heard = last_heard;
+        }
+        if (!waiting || now < heard + silenceTimeout()) {
+            watchSilence();
+            return;
+        }
+        fail("no data from the server for " +
+             facs::formatNumber(static_cast<float>(settings.silence_timeout_seconds)) +
+             " s (the silence timeout) while waiting for the stream after " +
+             std::to_string(packets_accepted) + " packet" + (packets_accepted == 1 ? "" : "s") +
+             "; the connection is taken for dead");
+    }
+
+    SteadyTime::duration silenceTimeout() const {
+        return std::chrono::duration_cast<SteadyTime::duration>(
+            std::chrono::duration<double>(settings.silence_timeout_seconds));
     }
 
     void startRead() {
@@ -282,8 +381,11 @@ class Player::Impl {
             assembler.finish(scratch);
         } else {
             assembler.feed(std::string_view(buffer.data(), bytes), scratch);
+            if (packets_accepted == 0 && preamble.size() < kMaxPreambleBytes)
+                preamble.append(buffer.data(), std::min(bytes, kMaxPreambleBytes - preamble.size()));
             std::lock_guard lock(mutex);
             counters.bytes_received += bytes;
+            last_heard = arrival;
         }
         for (WireEvent& event : scratch) pending.push_back({std::move(event), arrival});
         processPending();
@@ -291,10 +393,16 @@ class Player::Impl {
             if (end_received) return;
             const std::string when = " after " + std::to_string(packets_accepted) + " packet" +
                                      (packets_accepted == 1 ? "" : "s");
+            // Words and no packet at all: quote them, they are likely the reason ("server full").
+            std::string said;
+            if (const std::string_view words = trimmed(preamble);
+                packets_accepted == 0 && !words.empty() && words.find('{') == std::string::npos)
+                said = "; the server said: '" + printable(words, 120) + "'";
             fail(ec == asio::error::eof
-                     ? "the server closed the connection before the end of transmission" + when
+                     ? "the server closed the connection before the end of transmission" + when +
+                           said
                      : "the connection was lost before the end of transmission" + when + ": " +
-                           ec.message());
+                           ec.message() + said);
             return;
         }
         if (pending.empty()) startRead();
@@ -307,15 +415,23 @@ class Player::Impl {
         if (processing_pending) return;
         processing_pending = true;
         while (!pending.empty() && !stopping) {
-            if (pending.front().event.kind == WireEvent::Kind::Data) {
+            // Whatever becomes a key frame waits while the Receiver is full, so a server that
+            // ignores {-1} fills the kernel's buffer, not ours.
+            const WireEvent& next = pending.front().event;
+            if (next.kind == WireEvent::Kind::Data ||
+                (next.kind == WireEvent::Kind::Extension &&
+                 next.extension.type == ExtensionPacket::Type::Timed)) {
                 std::lock_guard lock(mutex);
                 if (receiver.size() >= static_cast<std::size_t>(settings.buffer_size)) break;
             }
             PendingEvent item = std::move(pending.front());
             pending.pop_front();
             const WireEvent& event = item.event;
+            if (event.isPacket()) ++data_packets_seen;
             if (event.kind == WireEvent::Kind::Data) {
-                acceptData(event, item.arrival);
+                acceptData(event, decoder.paper(event.expression), item.arrival);
+            } else if (event.kind == WireEvent::Kind::Extension) {
+                acceptExtension(event, item.arrival);
             } else if (event.kind == WireEvent::Kind::Control) {
                 // The assembler yields only {-2} from a server.
                 {
@@ -347,17 +463,68 @@ class Player::Impl {
         processing_pending = false;
     }
 
-    /// Evaluates a data packet into the Receiver, or rejects it.
-    void acceptData(const WireEvent& event, SteadyTime arrival) {
+    /// An accept or a timed frame. A timed frame the decoder refuses (none was negotiated, or its
+    /// time goes back) is rejected and acknowledged like any bad packet.
+    void acceptExtension(const WireEvent& event, SteadyTime arrival) {
+        std::string problem;
+        try {
+            if (event.extension.type == ExtensionPacket::Type::Timed) {
+                if (settings.extensions.empty())
+                    throw DecodeError("a timed frame, but this player offered no extension");
+                acceptData(event, decoder.timed(event.extension), arrival);
+                return;
+            }
+            if (event.extension.type == ExtensionPacket::Type::Accept) {
+                if (settings.extensions.empty())
+                    throw DecodeError("an accept, but this player offered no extension");
+                const StreamMode mode = event.extension.mode;
+                if (mode != StreamMode::Full &&
+                    std::find(settings.extensions.begin(), settings.extensions.end(), mode) ==
+                        settings.extensions.end())
+                    throw DecodeError("the server accepted '" + std::string(streamModeName(mode)) +
+                                      "', which this player did not offer");
+                decoder.accept(event.extension);
+                std::lock_guard lock(mutex);
+                stream_mode = streamModeName(mode);
+                ++counters.control_codes_received;
+                addLog(LogDirection::Received, LogKind::Control, event.text);
+                addLog(LogDirection::Local, LogKind::Info,
+                       mode == StreamMode::Full
+                           ? "the server sends the paper's packets (no extension)"
+                           : "the server sends the " + std::string(streamModeName(mode)) +
+                                 " extension: timed frames");
+                touch();
+                return;
+            }
+            problem = "a hello from the server";
+        } catch (const DecodeError& error) {
+            problem = error.what();
+        }
+        {
+            std::lock_guard lock(mutex);
+            ++counters.errors;
+            if (event.isPacket()) ++counters.packets_rejected;
+            addLog(LogDirection::Received, LogKind::Error,
+                   "cannot play packet '" + printable(event.text) + "': " + problem);
+            touch();
+        }
+        if (event.isPacket()) send(ControlCode::Ack);
+    }
+
+    /// Evaluates a decoded key frame into the Receiver, or rejects it.
+    void acceptData(const WireEvent& event, StreamDecoder::KeyFrame decoded, SteadyTime arrival) {
+        const facs::Expression expression{std::move(decoded.aus)};
         KeyFrame key;
-        key.canonical = facs::formatPacket(event.expression);
+        key.canonical = facs::formatPacket(expression);
         key.bytes = event.bytes;
+        key.duration = decoded.duration;
+        key.packet_number = data_packets_seen;
         if (auto named = names_by_packet.find(key.canonical); named != names_by_packet.end())
             key.name = named->second;
         std::vector<std::string> uncalibrated;
         try {
             const facs::Evaluation evaluation =
-                facs::evaluate(event.expression, resources.library,
+                facs::evaluate(expression, resources.library,
                                settings.use_rules ? &*resources.rules : nullptr, settings.mixer);
             key.refined = facs::formatFacs(evaluation.blend.output);
             key.muscles = facs::toDense(evaluation.muscles, resources.library.channels());
@@ -415,12 +582,14 @@ class Player::Impl {
     void refill() {
         if (stopping) return;
         bool resume = false;
+        std::vector<std::uint64_t> entered;  // packet numbers, for the playout observer
         {
             std::lock_guard lock(mutex);
             if (!playout.empty() || receiver.empty()) return;
             const std::size_t count =
                 std::min(receiver.size(), static_cast<std::size_t>(settings.player_buffer_size));
             for (std::size_t i = 0; i < count; ++i) {
+                if (playout_observer) entered.push_back(receiver.front().packet_number);
                 playout.push_back(std::move(receiver.front()));
                 receiver.pop_front();
             }
@@ -434,9 +603,31 @@ class Player::Impl {
             recordFill();
             touch();
         }
+        if (!entered.empty()) {
+            const SteadyTime now = std::chrono::steady_clock::now();
+            for (std::uint64_t number : entered) playout_observer(number, now);
+        }
         if (resume) send(ControlCode::Resume);
         processPending();
         if (pending.empty()) startRead();
+    }
+
+    /// The hello offering settings.extensions: the first bytes on the connection.
+    void sendHello() {
+        const std::string packet = helloPacket(settings.extensions);
+        {
+            std::lock_guard lock(mutex);
+            counters.bytes_sent += packet.size();
+            addLog(LogDirection::Sent, LogKind::Control, packet);
+            touch();
+        }
+        outgoing.push_back(packet);
+        write();
+    }
+
+    Clock::duration paperDuration() const {
+        return std::chrono::duration_cast<Clock::duration>(
+            std::chrono::milliseconds(settings.speed_ms));
     }
 
     void send(ControlCode code) {
@@ -453,6 +644,11 @@ class Player::Impl {
         // here.
         if (code == ControlCode::Ack || code == ControlCode::Resume)
             expect_since = std::chrono::steady_clock::now();
+        if (code == ControlCode::Resume) {
+            // The server may speak again: the silence timeout runs from here.
+            std::lock_guard lock(mutex);
+            last_heard = expect_since;
+        }
         outgoing.emplace_back(packet);
         if (outgoing.size() > kMaxOutgoing) {
             fail("the server has stopped reading: " + std::to_string(outgoing.size()) +
@@ -500,6 +696,7 @@ class Player::Impl {
         socket.shutdown(tcp::socket::shutdown_both, ignored);
         socket.close(ignored);
         stop_timer.cancel();
+        silence_timer.cancel();
     }
 
     /// Connection failed or died: play what there is, report why.
@@ -563,55 +760,37 @@ class Player::Impl {
     // ---- Playback Controller (main thread) --------------------------------------------------
     const PlaybackFrame& update() {
         const Clock::time_point now = clock.now();
-        const auto speed = std::chrono::duration_cast<Clock::duration>(
-            std::chrono::milliseconds(settings.speed_ms));
         frame.reached.clear();
         bool request_refill = false;
         {
             std::lock_guard lock(mutex);
             if (stopped_by_user) {
-                interpolating = false;
+                chain.halt();
             } else {
-                std::optional<Clock::time_point> chain_from;
-                while (true) {
-                    if (interpolating) {
-                        const Clock::time_point end = transition_start + speed;
-                        if (now < end) {
-                            const double t = std::chrono::duration<double>(now - transition_start) /
-                                             std::chrono::duration<double>(speed);
-                            frame.progress = std::clamp(t, 0.0, 1.0);
-                            for (std::size_t i = 0; i < frame.activations.size(); ++i)
-                                frame.activations[i] =
-                                    from[i] +
-                                    (to[i] - from[i]) * static_cast<float>(frame.progress);
-                            break;
-                        }
-                        frame.activations = to;
-                        frame.progress = 1.0;
-                        interpolating = false;
-                        ++counters.packets_played;
-                        stats.recordPlayed(frame.key_frame, current_name, current_bytes,
-                                           secondsBetween(transition_start, now));
-                        frame.reached.push_back(frame.key_frame);
-                        chain_from = end;
-                    }
-                    if (playout.empty()) break;
+                const TransitionChain::NextKeyFrame next = [&]() -> std::optional<Transition> {
+                    if (playout.empty()) return std::nullopt;
                     KeyFrame key = std::move(playout.front());
                     playout.pop_front();
                     if (playout.empty()) request_refill = true;  // player_buffer_state -> 0
                     recordFill();
-                    from = frame.activations;
-                    to = std::move(key.muscles);
-                    transition_start = chain_from ? *chain_from : now;
-                    chain_from.reset();
-                    interpolating = true;
-                    frame.progress = 0.0;
                     frame.key_frame = key.canonical;
                     current_name = key.name;
                     current_bytes = key.bytes;
                     current_refined = key.refined;
-                }
+                    return Transition{std::move(key.muscles), key.duration};
+                };
+                const TransitionChain::Reached reached =
+                    [&](Clock::time_point start, Clock::time_point, Clock::time_point seen) {
+                        ++counters.packets_played;
+                        stats.recordPlayed(frame.key_frame, current_name, current_bytes,
+                                           secondsBetween(start, seen));
+                        frame.reached.push_back(frame.key_frame);
+                    };
+                chain.advance(now, next, reached);
+                frame.activations = chain.values();
+                frame.progress = chain.progress();
             }
+            const bool interpolating = chain.interpolating();
             frame.current_frame_state = interpolating ? 1 : 0;
             // Progress moves every frame; waiters only care when a key frame starts or ends.
             const bool state_changed = current_frame_state != frame.current_frame_state ||
@@ -634,6 +813,13 @@ class Player::Impl {
         s.connection = connection;
         s.server = server;
         s.last_error = last_error;
+        s.stream_mode = stream_mode;
+        s.session = continuation ? continuation->session : 1;
+        s.silence_timeout_seconds = settings.silence_timeout_seconds;
+        if (last_heard != SteadyTime{})
+            s.seconds_since_heard =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - last_heard)
+                    .count();
         s.receiver_fill = receiver.size();
         s.receiver_capacity = static_cast<std::size_t>(settings.buffer_size);
         s.playout_fill = playout.size();
@@ -657,6 +843,7 @@ class Player::Impl {
     }
 
     // ---- configuration (immutable after construction) ---------------------------------------
+    const std::optional<SessionContinuation> continuation;
     const PlayerSettings settings;
     const PlayerResources resources;
     const Clock& clock;
@@ -673,6 +860,8 @@ class Player::Impl {
     bool shut_down = false;
     ConnectionState connection = ConnectionState::Idle;
     std::string last_error;
+    std::string stream_mode;  ///< accepted after the hello
+    SteadyTime last_heard{};  ///< see PlayerSnapshot::seconds_since_heard; {} before connecting
     std::deque<KeyFrame> receiver;
     std::deque<KeyFrame> playout;
     bool paused = false;
@@ -696,12 +885,18 @@ class Player::Impl {
     tcp::socket socket{io};
     asio::steady_timer connect_timer{io};
     asio::steady_timer stop_timer{io};
+    asio::steady_timer silence_timer{io};
+    bool silence_timer_armed = false;
+    std::string preamble;  ///< the connection's first bytes, while no packet has been accepted
     PacketAssembler assembler{Sender::Server};
     std::array<char, 4096> buffer{};
     std::vector<WireEvent> scratch;
     std::deque<PendingEvent> pending;  ///< events read but not yet taken: bounded by one read
     std::deque<std::string> outgoing;
     std::size_t packets_accepted = 0;
+    std::uint64_t data_packets_seen = 0;  ///< data packets on the connection, rejected ones too
+    StreamDecoder decoder{Clock::duration::zero()};
+    Player::PlayoutObserver playout_observer;  ///< set before start()
     SteadyTime expect_since{};
     bool connected = false;
     bool connect_timed_out = false;
@@ -716,16 +911,33 @@ class Player::Impl {
 
     // ---- main thread only ---------------------------------------------------------------------
     PlaybackFrame frame;
-    std::vector<float> from;
-    std::vector<float> to;
-    Clock::time_point transition_start{};
-    bool interpolating = false;
+    TransitionChain chain{0};
     std::string current_name;
     std::size_t current_bytes = 0;
 };
 
 Player::Player(PlayerSettings settings, PlayerResources resources, const Clock& clock)
-    : impl_(std::make_unique<Impl>(std::move(settings), std::move(resources), clock)) {}
+    : impl_(std::make_unique<Impl>(std::move(settings), std::move(resources), clock,
+                                   std::nullopt)) {}
+
+Player::Player(PlayerSettings settings, PlayerResources resources, const Clock& clock,
+               SessionContinuation continuation)
+    : impl_(std::make_unique<Impl>(std::move(settings), std::move(resources), clock,
+                                   std::move(continuation))) {}
+
+std::unique_ptr<Player> Player::reconnect() const {
+    SessionContinuation next;
+    {
+        std::lock_guard lock(impl_->mutex);
+        next.session = (impl_->continuation ? impl_->continuation->session : 1) + 1;
+        next.reason = impl_->last_error.empty()
+                          ? "the session was " + std::string(connectionStateName(impl_->connection))
+                          : impl_->last_error;
+    }
+    next.activations = impl_->frame.activations;
+    return std::make_unique<Player>(impl_->settings, impl_->resources, impl_->clock,
+                                    std::move(next));
+}
 
 Player::~Player() = default;
 
@@ -765,6 +977,12 @@ PlayerSnapshot Player::snapshot() const {
     return impl_->snapshot();
 }
 
+void Player::setPlayoutObserver(PlayoutObserver observer) {
+    std::lock_guard lock(impl_->mutex);
+    if (impl_->started) throw std::logic_error("Player::setPlayoutObserver() after start()");
+    impl_->playout_observer = std::move(observer);
+}
+
 bool Player::finished() const {
     std::lock_guard lock(impl_->mutex);
     return impl_->finishedLocked();
@@ -796,6 +1014,7 @@ std::string statisticsJson(const PlayerSnapshot& snapshot, const PlayerSettings&
     json["session"] = {
         {"state", std::string(connectionStateName(snapshot.connection))},
         {"error", snapshot.last_error},
+        {"stream_mode", snapshot.stream_mode.empty() ? "full" : snapshot.stream_mode},
         {"seconds", snapshot.seconds},
         {"packets_received", c.packets_received},
         {"packets_played", c.packets_played},

@@ -19,12 +19,13 @@
 // display's frame rate. Only update() touches the controller; the reader never touches rendering.
 //
 // A Player runs one session: start() once, then stop() or the end of the stream; make a new Player
-// to connect again. snapshot(), finished() and waitForChange() may be called from any thread;
+// to connect again (reconnect() makes one that continues the face). snapshot(), finished() and waitForChange() may be called from any thread;
 // update(), frame() and activationsByName() from one thread only (the one that renders).
 
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -37,6 +38,7 @@
 #include "facs/library.hpp"
 #include "facs/mixer.hpp"
 #include "stream/clock.hpp"
+#include "stream/extension.hpp"
 #include "stream/protocol.hpp"
 #include "stream/statistics.hpp"
 
@@ -48,14 +50,24 @@ struct PlayerSettings {
     int port = kDefaultPort;
     int buffer_size = 100;        ///< Receiver capacity in packets, 1..kMaxBufferSize
     int player_buffer_size = 30;  ///< Playout capacity in packets, 1..buffer_size
-    int speed_ms = 250;           ///< Player Speed: ms per key-frame transition, 1..1000
+    int speed_ms = 250;           ///< Player Speed: ms per paper key-frame transition, 1..1000
+                                  ///< (timed frames of an extension carry their own timing)
     int threshold_percent = 40;   ///< Server Buffer Threshold: resume at this Receiver fill, 1..100
     bool use_rules = true;        ///< apply the co-occurrence rules (AU Blender)
     facs::MixerKind mixer = facs::MixerKind::Average;
     /// The link the bandwidth percentage refers to; Table 5's is a 100 Mbps LAN.
     double link_bits_per_second = 100e6;
+    /// Protocol extensions to offer the server in a hello (changes, keyframes; docs/protocol.md).
+    /// Empty: the paper's protocol only, and the player sends nothing but control codes.
+    std::vector<StreamMode> extensions;
+    /// While the player waits for the stream (connected, not paused by flow control), this long
+    /// without a byte from the server means the connection is dead (a hung server, or a host gone
+    /// without a word, which TCP alone may not notice for hours): the session fails and plays what
+    /// it has. 0 never. Raise it for a server paced slower than one packet per timeout.
+    double silence_timeout_seconds = 10.0;
 
     static constexpr int kMaxBufferSize = 10000;
+    static constexpr double kMaxSilenceTimeoutSeconds = 3600.0;
 
     /// Receiver fill at or below which a paused reader resumes: buffer_size x threshold / 100,
     /// rounded down.
@@ -130,6 +142,15 @@ struct PlayerSnapshot {
     ConnectionState connection{ConnectionState::Idle};
     std::string server;      ///< "host:port"
     std::string last_error;  ///< empty unless Failed (or a stop after a failure)
+    int session{1};          ///< 1, then 2, 3, ... for each Player::reconnect()
+    /// Steady-clock seconds since the server was last heard from: its last byte, the connection,
+    /// or the player's last {-3}. 0 before connecting. The silence timeout fails the session when
+    /// this reaches silence_timeout_seconds while the player waits for the stream.
+    double seconds_since_heard{0.0};
+    double silence_timeout_seconds{0.0};  ///< the setting; 0 never times out
+    /// The mode the server accepted after the player's hello ("full", "changes", "keyframes");
+    /// empty when no extension was offered or no answer came.
+    std::string stream_mode;
 
     std::size_t receiver_fill{0};
     std::size_t receiver_capacity{0};
@@ -163,6 +184,13 @@ struct PlaybackFrame {
     std::vector<std::string> reached;
 };
 
+/// How a session continues an earlier one (Player::reconnect).
+struct SessionContinuation {
+    int session{2};                  ///< this session's number
+    std::vector<float> activations;  ///< the face to start from, in the library's channel order
+    std::string reason;              ///< why the earlier session ended, for the log
+};
+
 class Player {
   public:
     static constexpr std::size_t kLogCapacity = 1000;
@@ -172,6 +200,10 @@ class Player {
     /// Throws SettingsError for invalid settings or resources (rules asked for but not given, a
     /// library without channels). `clock` must outlive the Player.
     Player(PlayerSettings settings, PlayerResources resources, const Clock& clock);
+    /// A session that continues another: its face starts at `continuation.activations` (as many
+    /// as the library has channels, else SettingsError) and its log says it is reconnecting.
+    Player(PlayerSettings settings, PlayerResources resources, const Clock& clock,
+           SessionContinuation continuation);
     /// Stops the session (sends {-4} if still streaming) and joins the reader thread.
     ~Player();
     Player(const Player&) = delete;
@@ -180,6 +212,11 @@ class Player {
     /// Starts the AU Reader thread, which connects to settings.host:port. Returns at once; watch
     /// snapshot().connection. Call once.
     void start();
+    /// Reconnection on request: a new session, not started, to the same server with the same
+    /// settings, resources and clock, whose face starts where this one's is now (frame()) and
+    /// whose log says why it reconnects. Typically called once finished() after a failure. This
+    /// session is left as it is. Main thread only.
+    std::unique_ptr<Player> reconnect() const;
     /// The user's stop: sends {-4} if still streaming, closes the connection, discards what is
     /// buffered and freezes the face where it is. Idempotent; waits at most ~0.5 s for the send.
     void stop();
@@ -201,6 +238,14 @@ class Player {
     /// the version then. For headless loops and tests that wait for the network.
     std::uint64_t waitForChange(std::uint64_t seen_version,
                                 std::chrono::milliseconds timeout) const;
+
+    /// Measurement hook: called on the AU Reader thread as each key frame enters Playout, with
+    /// the number of its data packet on the connection (1, 2, ...; rejected packets count) and
+    /// the steady-clock time. Set it before start(); it must be quick and must not call back into
+    /// the Player.
+    using PlayoutObserver =
+        std::function<void(std::uint64_t packet_number, std::chrono::steady_clock::time_point)>;
+    void setPlayoutObserver(PlayoutObserver observer);
 
   private:
     class Impl;

@@ -102,6 +102,7 @@ std::string_view wireErrorName(WireError error) {
 bool WireEvent::isPacket() const {
     if (kind == Kind::Data) return true;
     if (kind == Kind::Control) return false;
+    if (kind == Kind::Extension) return extension.type == ExtensionPacket::Type::Timed;
     return error == WireError::Oversized || error == WireError::Unterminated ||
            error == WireError::BadPacket;
 }
@@ -199,6 +200,7 @@ void PacketAssembler::closePacket(std::vector<WireEvent>& events) {
 
 WireEvent PacketAssembler::interpret(std::string packet) const {
     const std::string body = withoutSpace(std::string_view(packet).substr(1, packet.size() - 2));
+    if (isExtensionBody(body)) return interpretExtension(std::move(packet), body);
     bool numeric = false;
     const std::optional<long> value = controlValue(body, numeric);
     if (sender_ == Sender::Server) {
@@ -248,6 +250,25 @@ WireEvent PacketAssembler::interpret(std::string packet) const {
     return errorEvent(WireError::UnexpectedCode, 0, printable(packet),
                       "control code " + quoted(body) +
                           " is not one a client sends (1 ack, -1 pause, -3 resume, -4 stop)");
+}
+
+WireEvent PacketAssembler::interpretExtension(std::string packet, const std::string& body) const {
+    // A hello comes from clients only; accepts and timed frames from servers only.
+    const bool hello = body.front() == '?';
+    if (hello != (sender_ == Sender::Client))
+        return errorEvent(WireError::UnexpectedCode, 0, printable(packet),
+                          "packet " + quoted(packet) + " is an extension packet " +
+                              (hello ? "only a client sends (a hello)" : "only a server sends"));
+    try {
+        WireEvent event;
+        event.kind = WireEvent::Kind::Extension;
+        event.extension = parseExtensionBody(body);
+        event.text = std::move(packet);
+        return event;
+    } catch (const facs::NotationError& error) {
+        return errorEvent(WireError::BadPacket, 0, printable(packet),
+                          "bad extension packet " + quoted(packet) + ": " + error.reason());
+    }
 }
 
 std::string printable(std::string_view bytes, std::size_t limit) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "facs/notation.hpp"
+#include "stream/extension.hpp"
 
 namespace facsimile::stream {
 
@@ -55,7 +56,9 @@ enum class WireError {
 std::string_view wireErrorName(WireError error);
 
 struct WireEvent {
-    enum class Kind { Data, Control, Error };
+    /// Extension: an opt-in packet of extension.hpp ({?...} hello from a client, {=...} accept
+    /// or {@...} timed frame from a server).
+    enum class Kind { Data, Control, Error, Extension };
     Kind kind{Kind::Error};
     /// Bytes the event consumed on the wire: the whole packet for Data and Control, braces and
     /// inner whitespace included; for errors the bytes skipped.
@@ -64,12 +67,13 @@ struct WireEvent {
     std::string text;
     facs::Expression expression;             ///< Data only
     ControlCode code{ControlCode::Ack};      ///< Control only
+    ExtensionPacket extension;               ///< Extension only
     WireError error{WireError::StrayBytes};  ///< Error only
     std::string reason;                      ///< Error only: a sentence naming the problem
 
-    /// True when the event stands for one packet the sender meant to send (a Data packet or a
-    /// rejected packet, not stray bytes and not a control code): the player acknowledges these, so
-    /// that a bad packet cannot stall a stop-and-wait server.
+    /// True when the event stands for one packet the sender meant to send (a Data packet, a timed
+    /// frame or a rejected packet; not stray bytes, a control code, a hello or an accept): the
+    /// player acknowledges these, so that a bad packet cannot stall a stop-and-wait server.
     bool isPacket() const;
 };
 
@@ -94,6 +98,7 @@ class PacketAssembler {
     void flushStray(std::vector<WireEvent>& events);
     void reportUnterminated(std::vector<WireEvent>& events, bool at_end);
     WireEvent interpret(std::string packet) const;
+    WireEvent interpretExtension(std::string packet, const std::string& body) const;
 
     Sender sender_;
     bool in_packet_{false};

@@ -1,14 +1,19 @@
 #include "stream/server.hpp"
 
+#include <algorithm>
 #include <array>
 #include <asio.hpp>
+#include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <map>
 #include <mutex>
+#include <pthread.h>
 #include <set>
 #include <thread>
+#include <time.h>
 
 #include "facs/notation.hpp"
 
@@ -31,6 +36,22 @@ std::string endpointText(const tcp::endpoint& endpoint) {
     return formatHostPort(endpoint.address().to_string(), endpoint.port());
 }
 
+/// How long a refused client has to read the refusal line before its connection is closed.
+constexpr auto kRefusalLinger = std::chrono::seconds(2);
+/// Refused connections still lingering; past this a refused client is closed without a word.
+constexpr std::size_t kMaxLingeringRefusals = 64;
+
+/// The shortest text that reads back as `value`: "0.5", "60", "1e-300".
+std::string shortest(double value) {
+    std::array<char, 32> buffer{};
+    const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+    return error == std::errc() ? std::string(buffer.data(), end) : std::to_string(value);
+}
+
+SteadyDuration secondsToDuration(double seconds) {
+    return std::chrono::duration_cast<SteadyDuration>(std::chrono::duration<double>(seconds));
+}
+
 }  // namespace
 
 std::vector<std::string> validate(const ServerSettings& settings) {
@@ -42,10 +63,23 @@ std::vector<std::string> validate(const ServerSettings& settings) {
     if (settings.window < 1 || settings.window > ServerSettings::kMaxWindow)
         problems.push_back("--window " + std::to_string(settings.window) + " is outside 1.." +
                            std::to_string(ServerSettings::kMaxWindow));
-    if (settings.rate_hz && (!std::isfinite(*settings.rate_hz) || *settings.rate_hz <= 0.0 ||
+    // Below the minimum, one packet's interval would overflow the pacing timer.
+    if (settings.rate_hz && (!std::isfinite(*settings.rate_hz) ||
+                             *settings.rate_hz < ServerSettings::kMinRateHz ||
                              *settings.rate_hz > ServerSettings::kMaxRateHz))
-        problems.push_back("--rate " + facs::formatNumber(static_cast<float>(*settings.rate_hz)) +
-                           " is outside (0, 10000] packets per second");
+        problems.push_back("--rate " + shortest(*settings.rate_hz) + " is outside [" +
+                           shortest(ServerSettings::kMinRateHz) + ", " +
+                           shortest(ServerSettings::kMaxRateHz) + "] packets per second");
+    if (settings.max_clients < 1 || settings.max_clients > ServerSettings::kMaxClients)
+        problems.push_back("--max-clients " + std::to_string(settings.max_clients) +
+                           " is outside 1.." + std::to_string(ServerSettings::kMaxClients));
+    if (!std::isfinite(settings.ack_timeout_seconds) || settings.ack_timeout_seconds < 0.0 ||
+        settings.ack_timeout_seconds > ServerSettings::kMaxAckTimeoutSeconds)
+        problems.push_back("--ack-timeout " + shortest(settings.ack_timeout_seconds) +
+                           " is outside 0.." + shortest(ServerSettings::kMaxAckTimeoutSeconds) +
+                           " seconds (0 never times out)");
+    if (settings.encoding.mode != StreamMode::Full)
+        for (std::string& problem : validate(settings.encoding)) problems.push_back(problem);
     return problems;
 }
 
@@ -66,6 +100,7 @@ std::string_view clientStateName(ClientState state) {
 }
 
 class Session;
+class Refusal;
 
 /// The server's state on its thread; Server::Impl is this, under the name the header declares.
 class ServerCore {
@@ -81,6 +116,7 @@ class ServerCore {
             throw ServerError(message);
         }
         intervals = frameIntervals();
+        if (settings.encoding.mode != StreamMode::Full) prepareEncoding();
     }
 
     void start();
@@ -104,12 +140,22 @@ class ServerCore {
     const StreamSource source;
     const ServerSettings settings;
     std::vector<double> intervals;
+    /// Extensions only: the source as AU intensities with each frame's time, and the time one
+    /// pass takes (for --loop, whose later passes continue the clock).
+    std::optional<AuTrack> track;
+    double pass_seconds = 0.0;
+    Server::SendObserver send_observer;  ///< set before start()
+    /// The server thread's CPU clock (set by start()), and its total once the thread has ended.
+    std::atomic<std::optional<clockid_t>> cpu_clock;
+    std::atomic<double> final_cpu_seconds{-1.0};
 
     std::set<std::shared_ptr<Session>> sessions;  ///< server thread only
+    std::set<std::shared_ptr<Refusal>> refusals;  ///< server thread only: refused, lingering
     std::uint64_t next_id = 1;                    ///< server thread only
 
     mutable std::mutex state_mutex;  ///< guards the members below
     std::map<std::uint64_t, ClientStatus> statuses;
+    std::set<std::uint64_t> closed_ids;  ///< the statuses of clients no longer connected
     std::uint16_t bound_port = 0;
     std::string bound_address;
     bool started = false;
@@ -117,7 +163,10 @@ class ServerCore {
 
   private:
     std::vector<double> frameIntervals() const;
+    void prepareEncoding();
     void accept();
+    /// Tells a connection beyond max_clients why, then closes it.
+    void refuse(tcp::socket socket);
 
     Server::LogSink sink;
     std::mutex sink_mutex;
@@ -131,7 +180,8 @@ class Session : public std::enable_shared_from_this<Session> {
         : server_(server),
           socket_(std::move(socket)),
           pace_timer_(server.io),
-          linger_timer_(server.io) {
+          linger_timer_(server.io),
+          ack_timer_(server.io) {
         status_.id = id;
         asio::error_code ec;
         const tcp::endpoint remote = socket_.remote_endpoint(ec);
@@ -159,6 +209,7 @@ class Session : public std::enable_shared_from_this<Session> {
         asio::error_code ignored;
         pace_timer_.cancel();
         linger_timer_.cancel();
+        ack_timer_.cancel();
         socket_.shutdown(tcp::socket::shutdown_both, ignored);
         socket_.close(ignored);
         publish();
@@ -207,20 +258,23 @@ class Session : public std::enable_shared_from_this<Session> {
 
     void handle(const WireEvent& event) {
         if (event.kind == WireEvent::Kind::Error) {
-            ++status_.errors;
-            server_.log(status_.address + ": " + event.reason + "; ignored");
+            reportError(event.reason + "; ignored");
+            publish();
+            return;
+        }
+        if (event.kind == WireEvent::Kind::Extension) {
+            negotiate(event.extension);
             publish();
             return;
         }
         switch (event.code) {
             case ControlCode::Ack:
                 if (status_.in_flight == 0) {
-                    ++status_.errors;
-                    server_.log(status_.address +
-                                ": acknowledgement with no packet outstanding; ignored");
+                    reportError("acknowledgement with no packet outstanding; ignored");
                 } else {
                     --status_.in_flight;
                     ++status_.packets_acknowledged;
+                    waiting_since_.reset();  // progress: the acknowledgement timeout starts over
                 }
                 break;
             case ControlCode::Pause:
@@ -233,6 +287,7 @@ class Session : public std::enable_shared_from_this<Session> {
             case ControlCode::Resume:
                 if (paused_) {
                     paused_ = false;
+                    waiting_since_.reset();
                     if (!ended_) status_.state = ClientState::Streaming;
                     server_.log(status_.address + " resumed " + progress());
                 }
@@ -246,13 +301,93 @@ class Session : public std::enable_shared_from_this<Session> {
         publish();
     }
 
+    /// A hello (the assembler yields only hellos from clients): grants the server's extension
+    /// mode if the client offers it, from the next frame on, and answers with an accept. Paper
+    /// packets already sent stay as they were: the encoder starts from the last of them.
+    void negotiate(const ExtensionPacket& hello) {
+        if (hello_seen_ || ended_) {
+            reportError(ended_ ? "a hello after the end of transmission; ignored"
+                               : "a second hello; ignored");
+            return;
+        }
+        hello_seen_ = true;
+        const EncoderSettings& encoding = server_.settings.encoding;
+        const bool granted = encoding.mode != StreamMode::Full &&
+                             std::find(hello.modes.begin(), hello.modes.end(), encoding.mode) !=
+                                 hello.modes.end();
+        if (!granted) {
+            send(acceptPacket(StreamMode::Full, std::nullopt));
+            server_.log(status_.address + " offered " + offered(hello) + "; sending " +
+                        (encoding.mode == StreamMode::Full
+                             ? std::string("the paper's packets")
+                             : "the paper's packets (this server sends only " +
+                                   std::string(streamModeName(encoding.mode)) + ")"));
+            return;
+        }
+        const AuTrack& track = *server_.track;
+        std::vector<facs::AuActivation> holds;
+        std::optional<double> base;
+        if (status_.packets_sent > 0) {
+            // The player holds the last paper packet sent, the frame before `position`.
+            const std::size_t count = track.frameCount();
+            const std::size_t last = (status_.position + count - 1) % count;
+            for (std::size_t c = 0; c < track.channels.size(); ++c)
+                if (track.values[last][c] > 0.0f)
+                    holds.push_back({track.channels[c].au, track.values[last][c],
+                                     track.channels[c].side});
+            base = sourceSeconds(last) - (status_.position == 0 ? server_.pass_seconds : 0.0);
+        }
+        encoder_ = makeEncoder(encoding, track.channels);
+        encoder_->start(holds, base);
+        status_.mode = encoding.mode;
+        send(acceptPacket(encoding.mode, base));
+        server_.log(status_.address + " offered " + offered(hello) + "; sending " +
+                    std::string(streamModeName(encoding.mode)) + " after " +
+                    std::to_string(status_.packets_sent) + " paper packet" +
+                    (status_.packets_sent == 1 ? "" : "s"));
+    }
+
+    static std::string offered(const ExtensionPacket& hello) {
+        std::string text;
+        for (StreamMode mode : hello.modes)
+            text += (text.empty() ? "" : ",") + std::string(streamModeName(mode));
+        for (const std::string& name : hello.unknown) text += (text.empty() ? "" : ",") + name;
+        return "{" + text + "}";
+    }
+
+    /// Source time of frame `index` in the current pass: --loop keeps the clock going.
+    double sourceSeconds(std::size_t index) const {
+        return server_.track->seconds[index] +
+               static_cast<double>(status_.passes) * server_.pass_seconds;
+    }
+
+    /// Sends one data packet: counted against the window, numbered for the send observer.
+    void sendData(std::string packet) {
+        ++status_.in_flight;
+        ++status_.packets_sent;
+        if (server_.send_observer)
+            server_.send_observer(status_.id, status_.packets_sent,
+                                  std::chrono::steady_clock::now());
+        send(std::move(packet));
+    }
+
     /// Sends what flow control and pacing allow now; arms the pace timer for the rest.
     void pump() {
         if (closed_ || ended_) return;
         const std::vector<SourceFrame>& frames = server_.source.frames;
         const auto window = static_cast<std::size_t>(server_.settings.window);
         while (!paused_ && status_.in_flight < window) {
+            if (!encoded_.empty()) {
+                sendData(std::move(encoded_.front()));
+                encoded_.erase(encoded_.begin());
+                continue;
+            }
             if (status_.position >= frames.size()) {
+                if (encoder_ && !server_.settings.loop && !encoder_finished_) {
+                    encoder_finished_ = true;
+                    encoder_->finish(encoded_);
+                    continue;
+                }
                 if (server_.settings.loop) {
                     status_.position = 0;
                     ++status_.passes;
@@ -283,12 +418,58 @@ class Session : public std::enable_shared_from_this<Session> {
                 }
                 last_due_ = due;
             }
-            send(frames[status_.position].packet);
+            if (encoder_) {
+                encoder_->push(sourceSeconds(status_.position),
+                               server_.track->values[status_.position], encoded_);
+                ++status_.position;
+                continue;
+            }
+            sendData(frames[status_.position].packet);
             ++status_.position;
-            ++status_.in_flight;
-            ++status_.packets_sent;
         }
+        watchAcknowledgements();
         publish();
+    }
+
+    /// Counts bad input from the client and logs it, up to kMaxLoggedErrorsPerClient lines.
+    void reportError(const std::string& what) {
+        ++status_.errors;
+        if (status_.errors <= ServerSettings::kMaxLoggedErrorsPerClient)
+            server_.log(status_.address + ": " + what);
+        else if (status_.errors == ServerSettings::kMaxLoggedErrorsPerClient + 1)
+            server_.log(status_.address +
+                        ": further errors from this client are counted, not logged");
+    }
+
+    /// While the client owes an acknowledgement and has not paused, runs the acknowledgement
+    /// timeout from the moment it began to owe one (or from its last acknowledgement).
+    void watchAcknowledgements() {
+        if (server_.settings.ack_timeout_seconds <= 0.0) return;
+        if (paused_ || status_.in_flight == 0) {
+            waiting_since_.reset();
+            return;
+        }
+        if (!waiting_since_) waiting_since_ = std::chrono::steady_clock::now();
+        if (ack_timer_armed_) return;  // it re-arms itself for the latest waiting_since_
+        ack_timer_armed_ = true;
+        ack_timer_.expires_at(*waiting_since_ +
+                              secondsToDuration(server_.settings.ack_timeout_seconds));
+        ack_timer_.async_wait([self = shared_from_this()](asio::error_code ec) {
+            self->ack_timer_armed_ = false;
+            if (!ec && !self->closed_) self->onAckTimeout();
+        });
+    }
+
+    void onAckTimeout() {
+        if (!waiting_since_ || paused_ || status_.in_flight == 0) return;
+        const double timeout = server_.settings.ack_timeout_seconds;
+        if (std::chrono::steady_clock::now() < *waiting_since_ + secondsToDuration(timeout)) {
+            watchAcknowledgements();  // an acknowledgement came meanwhile: wait from it
+            return;
+        }
+        close(ClientState::Disconnected,
+              "no acknowledgement for " + shortest(timeout) + " s while not paused (--ack-timeout); "
+              "closing the connection " + progress());
     }
 
     void armPaceTimer(SteadyTime due) {
@@ -345,23 +526,96 @@ class Session : public std::enable_shared_from_this<Session> {
     tcp::socket socket_;
     asio::steady_timer pace_timer_;
     asio::steady_timer linger_timer_;
+    asio::steady_timer ack_timer_;
+    std::optional<SteadyTime> waiting_since_;  ///< owes an acknowledgement since then
     PacketAssembler assembler_{Sender::Client};
     std::array<char, 512> buffer_{};
     std::vector<WireEvent> events_;
     std::deque<std::string> outgoing_;  ///< at most `window` packets and {-2}
     ClientStatus status_;
     std::optional<SteadyTime> last_due_;
+    std::unique_ptr<StreamEncoder> encoder_;  ///< after a granted hello
+    std::vector<std::string> encoded_;        ///< packets the encoder owes, not yet sent
+    bool hello_seen_ = false;
+    bool encoder_finished_ = false;
     bool writing_ = false;
     bool paused_ = false;
     bool ended_ = false;  ///< {-2} queued
     bool closed_ = false;
     bool pace_timer_armed_ = false;
+    bool ack_timer_armed_ = false;
+};
+
+/// A connection beyond ServerSettings::max_clients: it is sent one line saying why, then closed
+/// once the client has read it (or after kRefusalLinger). Reading until the client closes avoids
+/// answering unread bytes (a hello) with a reset, which could destroy the line in flight.
+class Refusal : public std::enable_shared_from_this<Refusal> {
+  public:
+    Refusal(ServerCore& server, tcp::socket socket, std::string line)
+        : server_(server), socket_(std::move(socket)), timer_(server.io), line_(std::move(line)) {}
+
+    void begin() {
+        asio::async_write(socket_, asio::buffer(line_),
+                          [self = shared_from_this()](asio::error_code ec, std::size_t) {
+                              if (ec) {
+                                  self->close();
+                                  return;
+                              }
+                              asio::error_code ignored;
+                              self->socket_.shutdown(tcp::socket::shutdown_send, ignored);
+                              self->drain();
+                          });
+        timer_.expires_after(kRefusalLinger);
+        timer_.async_wait([self = shared_from_this()](asio::error_code ec) {
+            if (!ec) self->close();
+        });
+    }
+
+    void close() {
+        if (closed_) return;
+        closed_ = true;
+        asio::error_code ignored;
+        timer_.cancel();
+        socket_.close(ignored);
+        server_.refusals.erase(shared_from_this());
+    }
+
+  private:
+    void drain() {
+        socket_.async_read_some(asio::buffer(scratch_),
+                                [self = shared_from_this()](asio::error_code ec, std::size_t) {
+                                    if (ec || self->closed_)
+                                        self->close();
+                                    else
+                                        self->drain();
+                                });
+    }
+
+    ServerCore& server_;
+    tcp::socket socket_;
+    asio::steady_timer timer_;
+    std::string line_;
+    std::array<char, 256> scratch_{};
+    bool closed_ = false;
 };
 
 class Server::Impl : public ServerCore {
   public:
     using ServerCore::ServerCore;
 };
+
+void ServerCore::prepareEncoding() {
+    const std::string mode(streamModeName(settings.encoding.mode));
+    if (!source.timed && !settings.rate_hz)
+        throw ServerError("cannot serve: --mode " + mode + " sends timed frames: " +
+                          source.origin + " is a script, so give it a pace with --rate HZ");
+    try {
+        track = trackOf(source, frameTimes(source, settings.rate_hz));
+    } catch (const SourceError& error) {
+        throw ServerError(std::string("cannot serve: ") + error.what());
+    }
+    pass_seconds = track->seconds.back() - track->seconds.front() + intervals[0];
+}
 
 std::vector<double> ServerCore::frameIntervals() const {
     const std::size_t count = source.frames.size();
@@ -382,17 +636,13 @@ std::vector<double> ServerCore::frameIntervals() const {
 void ServerCore::publish(const ClientStatus& status) {
     std::lock_guard lock(state_mutex);
     statuses[status.id] = status;
-    std::size_t closed = 0;
-    for (const auto& entry : statuses)
-        if (!entry.second.connected) ++closed;
+    // Called for every packet and acknowledgement: constant work per call, whatever the number
+    // of clients (a scan of every status here took most of the server's time at 1000 clients).
+    if (!status.connected) closed_ids.insert(status.id);
     // Ids grow with time, so the first closed entries are the oldest.
-    for (auto it = statuses.begin(); closed > kFinishedClientsKept && it != statuses.end();) {
-        if (it->second.connected) {
-            ++it;
-            continue;
-        }
-        it = statuses.erase(it);
-        --closed;
+    while (closed_ids.size() > kFinishedClientsKept) {
+        statuses.erase(*closed_ids.begin());
+        closed_ids.erase(closed_ids.begin());
     }
 }
 
@@ -434,12 +684,18 @@ void ServerCore::start() {
         while (true) {
             try {
                 io.run();
-                return;
+                break;
             } catch (const std::exception& error) {
                 log(std::string("internal error in the server thread: ") + error.what());
             }
         }
+        timespec spent{};
+        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &spent) == 0)
+            final_cpu_seconds.store(static_cast<double>(spent.tv_sec) +
+                                    static_cast<double>(spent.tv_nsec) * 1e-9);
     });
+    clockid_t clock = 0;
+    if (pthread_getcpuclockid(thread.native_handle(), &clock) == 0) cpu_clock = clock;
 }
 
 void ServerCore::accept() {
@@ -454,11 +710,33 @@ void ServerCore::accept() {
             });
             return;
         }
+        if (sessions.size() >= static_cast<std::size_t>(settings.max_clients)) {
+            refuse(std::move(socket));
+            accept();
+            return;
+        }
         auto session = std::make_shared<Session>(*this, std::move(socket), next_id++);
         sessions.insert(session);
         session->begin();
         accept();
     });
+}
+
+void ServerCore::refuse(tcp::socket socket) {
+    asio::error_code ec;
+    const tcp::endpoint remote = socket.remote_endpoint(ec);
+    const std::string limit = std::to_string(settings.max_clients);
+    const std::string full = std::to_string(sessions.size()) + " of " + limit + " clients connected";
+    log((ec ? std::string("a client") : endpointText(remote)) + " refused: " + full +
+        " (--max-clients " + limit + ")");
+    if (refusals.size() >= kMaxLingeringRefusals) {
+        socket.close(ec);  // a flood of connections: no time for words
+        return;
+    }
+    auto refusal = std::make_shared<Refusal>(*this, std::move(socket),
+                                             "server full: " + full + "; try again later\n");
+    refusals.insert(refusal);
+    refusal->begin();
 }
 
 void ServerCore::stop() {
@@ -474,6 +752,8 @@ void ServerCore::stop() {
         const std::set<std::shared_ptr<Session>> open = sessions;
         for (const std::shared_ptr<Session>& session : open)
             session->close(ClientState::Disconnected, "disconnected: the server is stopping");
+        const std::set<std::shared_ptr<Refusal>> refused = refusals;
+        for (const std::shared_ptr<Refusal>& refusal : refused) refusal->close();
     });
     if (!thread.joinable()) return;  // start() failed: nothing ever ran
     thread.join();
@@ -512,6 +792,20 @@ std::string Server::address() const {
 
 const StreamSource& Server::source() const {
     return impl_->source;
+}
+
+double Server::threadCpuSeconds() const {
+    const std::optional<clockid_t> clock = impl_->cpu_clock.load();
+    timespec spent{};
+    if (impl_->final_cpu_seconds.load() < 0.0 && clock && clock_gettime(*clock, &spent) == 0)
+        return static_cast<double>(spent.tv_sec) + static_cast<double>(spent.tv_nsec) * 1e-9;
+    return std::max(impl_->final_cpu_seconds.load(), 0.0);
+}
+
+void Server::setSendObserver(SendObserver observer) {
+    std::lock_guard lock(impl_->state_mutex);
+    if (impl_->started) throw ServerError("setSendObserver() after start()");
+    impl_->send_observer = std::move(observer);
 }
 
 std::vector<ClientStatus> Server::clients() const {

@@ -13,6 +13,7 @@
 // are thread-safe. The log sink is called from start()'s caller (the "listening on" line) and then
 // from the server thread, one call at a time; it must not call back into the Server.
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -22,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "stream/encoding.hpp"
 #include "stream/protocol.hpp"
 #include "stream/source.hpp"
 
@@ -39,9 +41,26 @@ struct ServerSettings {
     bool loop = false;               ///< start the source again instead of sending {-2}
     std::optional<double> rate_hz;   ///< fixed pace in packets per second; overrides timestamps
     int window = 1;                  ///< packets a client may have unacknowledged, 1..kMaxWindow
+    /// The extension mode (changes, keyframes) and its settings, for clients whose hello offers
+    /// it; everyone else gets the paper's packets. Full (the default) never leaves the paper.
+    /// Needs a timed source or `rate_hz`.
+    EncoderSettings encoding;
+
+    /// Connections served at once; one more is told "server full: ..." in a line and closed.
+    int max_clients = 64;
+    /// A client that leaves a packet unacknowledged this long while not paused is taken for dead
+    /// (hung, or its host gone) and closed, freeing its slot; 0 never. A paused client is never
+    /// timed out: its silence is flow control.
+    double ack_timeout_seconds = 60.0;
 
     static constexpr int kMaxWindow = 1000;
+    static constexpr double kMinRateHz = 0.001;
     static constexpr double kMaxRateHz = 10000.0;
+    static constexpr int kMaxClients = 10000;
+    static constexpr double kMaxAckTimeoutSeconds = 86400.0;
+    /// Bad input logged per client; later errors are only counted (ClientStatus::errors), so a
+    /// flood of garbage cannot flood the log.
+    static constexpr std::size_t kMaxLoggedErrorsPerClient = 20;
 };
 
 /// Problems with `settings`, one sentence each; empty when they are usable.
@@ -63,6 +82,7 @@ struct ClientStatus {
     std::size_t passes{0};     ///< completed passes over the source (grows with `loop`)
     std::size_t errors{0};     ///< bad input from the client
     std::uint64_t bytes_sent{0};
+    StreamMode mode{StreamMode::Full};  ///< what it gets: full until a hello is granted
 };
 
 class Server {
@@ -92,6 +112,17 @@ class Server {
 
     /// Every client connected so far (finished ones too, the most recent 256), by id.
     std::vector<ClientStatus> clients() const;
+
+    /// CPU time the server thread has used so far, in seconds (0 before start()).
+    double threadCpuSeconds() const;
+
+    /// Measurement hook: called on the server thread as each data packet is handed to a client's
+    /// socket, with the client's id, the packet's number on that connection (1, 2, ...) and the
+    /// steady-clock time. Set it before start(); it must be quick and must not call back into the
+    /// Server.
+    using SendObserver = std::function<void(std::uint64_t client, std::uint64_t packet_number,
+                                            std::chrono::steady_clock::time_point)>;
+    void setSendObserver(SendObserver observer);
 
   private:
     class Impl;

@@ -239,6 +239,10 @@ StreamSource parseOpenFaceCsv(std::istream& input, const std::string& origin) {
                               " goes back in time (the previous frame is at " +
                               fixed(previous_timestamp, 3) + ")");
         if (!first_timestamp) first_timestamp = timestamp;
+        if (timestamp - *first_timestamp > kMaxSourceSeconds)
+            throw SourceError(at(origin, line_number) + "timestamp " +
+                              std::string(fields[*timestamp_column]) + " is more than " +
+                              fixed(kMaxSourceSeconds, 0) + " s after the first frame's");
         previous_timestamp = timestamp;
 
         facs::Expression expression;

@@ -29,6 +29,9 @@ namespace facsimile::stream {
 /// OpenFace intensities below this (after dividing by 5) are left out of the packet: OpenFace's
 /// regressors hover around 0.1-0.2 on a resting face, which would otherwise twitch every muscle.
 inline constexpr double kOpenFaceIntensityFloor = 0.05;
+/// Latest a frame may come after the first, in seconds (about 115 days): a clip is a recording, and
+/// the server turns these times into timer deadlines, which must not overflow.
+inline constexpr double kMaxSourceSeconds = 1e7;
 
 /// A source file that cannot be served. The message starts with "FILE:LINE:" where a line is to
 /// blame, or with "FILE:" otherwise.
@@ -67,7 +70,8 @@ StreamSource parseScript(std::string_view text, const std::string& origin,
 
 /// Parses OpenFace CSV text. Throws SourceError naming the origin and line for a header without
 /// `timestamp` or AU intensity columns, a row with the wrong number of fields (a truncated file),
-/// a value that is not a number, a timestamp that goes back in time, or no frames at all.
+/// a value that is not a number, a timestamp that goes back in time or lies more than
+/// kMaxSourceSeconds after the first, or no frames at all.
 StreamSource parseOpenFaceCsv(std::istream& input, const std::string& origin);
 
 /// True when a CSV header line (fields separated by ',' with optional spaces) is OpenFace's.

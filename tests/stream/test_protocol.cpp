@@ -33,6 +33,8 @@ std::string describe(const WireEvent& event) {
         case WireEvent::Kind::Error:
             return "error " + std::string(stream::wireErrorName(event.error)) + " " +
                    std::to_string(event.bytes);
+        case WireEvent::Kind::Extension:
+            return "extension " + event.text + " " + std::to_string(event.bytes);
     }
     return "?";
 }

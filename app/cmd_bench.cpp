@@ -1,0 +1,250 @@
+// `facsimile bench`: the speed figures of docs/benchmarks.md, measured by the same code as the
+// Google Benchmark programs in tests/bench (engine/bench/measurements.hpp): deformation on the
+// shipped and subdivided meshes, offscreen and whole-suite frame rates, loopback latency,
+// packets per second, and fan-out. `--quick` makes every run tiny (a smoke test).
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "arguments.hpp"
+#include "bench/measurements.hpp"
+#include "commands.hpp"
+#include "face/face_model.hpp"
+#include "render/gl_context.hpp"
+#include "stream/source.hpp"
+
+namespace facsimile::app {
+namespace {
+
+const std::set<std::string> kParts{"deform", "render", "suite", "latency", "throughput", "fanout"};
+
+struct BenchArguments {
+    std::string only = "deform,render,suite,latency,throughput,fanout";
+    std::string clip;
+    std::string clients = "10,100,1000";
+    std::string windows = "1,4,16,64";
+    std::string size = "1024x768";
+    bool quick = false;
+};
+
+std::vector<std::string> splitList(const std::string& text) {
+    std::vector<std::string> items;
+    std::stringstream in(text);
+    std::string item;
+    while (std::getline(in, item, ','))
+        if (!item.empty()) items.push_back(item);
+    return items;
+}
+
+std::vector<int> positiveList(const std::string& flag, const std::string& text, int most) {
+    std::vector<int> values;
+    for (const std::string& item : splitList(text)) {
+        std::size_t used = 0;
+        int value = 0;
+        try {
+            value = std::stoi(item, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used != item.size() || value < 1 || value > most)
+            throw CommandError(flag + " '" + text + "': '" + item +
+                               "' is not a whole number in 1.." + std::to_string(most));
+        values.push_back(value);
+    }
+    if (values.empty()) throw CommandError(flag + " is empty");
+    return values;
+}
+
+void section(const std::string& title) {
+    std::printf("\n== %s\n", title.c_str());
+    std::fflush(stdout);
+}
+
+void benchDeform(const face::FaceModel& shipped, bool quick) {
+    section(
+        "deformation per frame, every channel at half its range (DeformJob::run vs "
+        "runReference, same run)");
+    std::printf("%-8s %9s %10s %11s %15s %15s %8s\n", "mesh", "vertices", "triangles", "influences",
+                "precomputed us", "reference us", "ratio");
+    const char* names[] = {"shipped", "4x", "16x"};
+    for (int levels = 0; levels <= 2; ++levels) {
+        const face::FaceModel model =
+            levels == 0 ? shipped : bench::subdividedFace(shipped, levels);
+        const bench::DeformTiming t = bench::timeDeformation(model, levels, quick ? 0.05 : 3.0);
+        std::printf("%-8s %9zu %10zu %11zu %15.1f %15.1f %7.1fx\n", names[levels], t.vertices,
+                    t.triangles, t.influences, t.precomputed_us, t.reference_us, t.speedup());
+        std::fflush(stdout);
+    }
+}
+
+void benchRender(const face::FaceModel& shipped, const ImageSize& size, bool quick) {
+    section("the face alone, offscreen (OffscreenRenderer), " + std::to_string(size.width) + "x" +
+            std::to_string(size.height));
+    try {
+        const bench::RenderTiming t =
+            bench::timeFaceRendering(shipped, size.width, size.height, quick ? 3 : 200);
+        std::printf("renderer: %s\n", t.renderer.c_str());
+        std::printf("draw only (glFinish):      %8.1f fps  (%.2f ms a frame)\n", t.fps_draw_only,
+                    1000.0 / t.fps_draw_only);
+        std::printf("with readback (PNG-ready): %8.1f fps  (%.2f ms a frame)\n",
+                    t.fps_with_readback, 1000.0 / t.fps_with_readback);
+        std::printf("the paper: 469.6 fps on its hardware\n");
+    } catch (const render::ContextError& error) {
+        std::printf("skipped: no OpenGL context: %s\n", error.what());
+    }
+}
+
+void benchSuite(const ImageSize& size, bool quick) {
+    section("the whole suite (facsimile --quit-after-frames N, window " +
+            std::to_string(size.width) + "x" + std::to_string(size.height) + ")");
+    std::error_code ec;
+    const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (ec) {
+        std::printf("skipped: cannot find this executable: %s\n", ec.message().c_str());
+        return;
+    }
+    const bench::SuiteTiming t =
+        bench::timeSuite(self, size.width, size.height, quick ? 2 : 30, quick ? 8 : 330);
+    if (!t.measured) {
+        std::printf("skipped: %s\n", t.skipped.c_str());
+        return;
+    }
+    std::printf("%8.1f fps over %d frames (start-up %.2f s not counted)\n", t.fps, t.frames,
+                t.startup_seconds);
+}
+
+void benchLatency(const stream::StreamSource* clip, const stream::PlayerResources& resources,
+                  bool quick) {
+    const double rate = quick ? 400.0 : 100.0;
+    const std::size_t packets = quick ? 40 : 1000;
+    section("latency: server send -> key frame in Playout (" + std::to_string(packets) +
+            " packets at " + std::to_string(static_cast<int>(rate)) + "/s, window 1)");
+    const bench::LatencyReport r =
+        bench::measureLatency(bench::benchmarkPackets(clip, packets), rate, 1, resources);
+    std::printf("p50 %.0f us, p99 %.0f us, max %.0f us, mean %.0f us (%zu samples)\n", r.p50_us,
+                r.p99_us, r.max_us, r.mean_us, r.samples);
+}
+
+void benchThroughput(const stream::StreamSource* clip, const stream::PlayerResources& resources,
+                     const std::vector<int>& windows, bool quick) {
+    const std::size_t packets = quick ? 200 : 20000;
+    section("packets per second, as fast as flow control allows (" + std::to_string(packets) +
+            " packets)");
+    const std::vector<std::string> stream = bench::benchmarkPackets(clip, packets);
+    std::printf("%8s %16s %16s\n", "window", "to a Player", "to a raw client");
+    for (int window : windows) {
+        const bench::ThroughputReport player =
+            bench::measureThroughput(stream, window, true, resources);
+        const bench::ThroughputReport raw =
+            bench::measureThroughput(stream, window, false, resources);
+        std::printf("%8d %16.0f %16.0f\n", window, player.packets_per_second,
+                    raw.packets_per_second);
+        std::fflush(stdout);
+    }
+}
+
+void benchFanOut(const stream::StreamSource* clip, const std::vector<int>& clients, bool quick) {
+    section("fan-out: raw clients receiving the clip at its own rate, stop and wait");
+    if (!clip || !clip->timed) {
+        std::printf("skipped: give an OpenFace clip with --clip FILE\n");
+        return;
+    }
+    const std::size_t frames = quick ? 10 : 0;
+    std::printf("%8s %7s %9s %9s %13s %15s %12s %12s %13s\n", "clients", "frames", "completed",
+                "kept up", "server core", "per client", "worst lag", "p99 lag", "client pool");
+    for (int count : clients) {
+        const bench::FanOutReport r = bench::measureFanOut(*clip, count, frames);
+        std::printf("%8d %7zu %9zu %9zu %12.1f%% %14.3f%% %9.1f ms %9.1f ms %12.1f%%\n", r.clients,
+                    r.frames, r.completed, r.kept_up, r.serverCorePercent(),
+                    r.serverCorePercentPerClient(), r.worst_lag_ms, r.p99_lag_ms,
+                    r.clientCorePercent());
+        std::fflush(stdout);
+    }
+    std::printf("kept up: every packet within one frame (%.0f ms) of its timestamp\n",
+                1000.0 * clip->durationSeconds() / static_cast<double>(clip->frames.size() - 1));
+}
+
+void runBench(const BenchArguments& args) {
+    std::set<std::string> parts;
+    for (const std::string& part : splitList(args.only)) {
+        if (!kParts.count(part))
+            throw CommandError("--only '" + args.only + "': '" + part +
+                               "' is not one of deform, render, suite, latency, throughput, "
+                               "fanout");
+        parts.insert(part);
+    }
+    if (parts.empty()) throw CommandError("--only is empty");
+    const std::vector<int> clients = positiveList("--clients", args.clients, 5000);
+    const std::vector<int> windows = positiveList("--windows", args.windows, 1000);
+    const ImageSize size = parseImageSize(args.size);
+    std::optional<stream::StreamSource> clip;
+    if (!args.clip.empty()) {
+        try {
+            clip = stream::loadSource(args.clip, nullptr);
+        } catch (const stream::SourceError& error) {
+            throw CommandError(error.what());
+        }
+    }
+    std::printf("facsimile bench%s", args.quick ? " --quick (smoke sizes: figures are not "
+                                                  "meaningful)"
+                                                : "");
+    std::printf("\n%ld cores online%s%s\n", sysconf(_SC_NPROCESSORS_ONLN), clip ? ", clip " : "",
+                clip ? clip->describe().c_str() : "");
+    try {
+        if (parts.count("deform") || parts.count("render")) {
+            const face::FaceModel shipped = face::FaceModel::loadDefault();
+            if (parts.count("deform")) benchDeform(shipped, args.quick);
+            if (parts.count("render")) benchRender(shipped, size, args.quick);
+        }
+        if (parts.count("suite")) benchSuite(size, args.quick);
+        if (parts.count("latency") || parts.count("throughput")) {
+            const stream::PlayerResources resources = bench::shippedPlayerResources();
+            const stream::StreamSource* source = clip ? &*clip : nullptr;
+            if (parts.count("latency")) benchLatency(source, resources, args.quick);
+            if (parts.count("throughput"))
+                benchThroughput(source, resources, args.quick ? std::vector<int>{1, 16} : windows,
+                                args.quick);
+        }
+        if (parts.count("fanout"))
+            benchFanOut(clip ? &*clip : nullptr,
+                        args.quick ? std::vector<int>{std::min(clients.front(), 10)} : clients,
+                        args.quick);
+    } catch (const std::runtime_error& error) {
+        throw CommandError(std::string("bench: ") + error.what());
+    }
+}
+
+}  // namespace
+
+void addBenchCommand(CLI::App& app) {
+    auto args = std::make_shared<BenchArguments>();
+    auto* command = app.add_subcommand(
+        "bench",
+        "Measure deformation, rendering, loopback latency, packets per second and fan-out (the "
+        "figures of docs/benchmarks.md)");
+    command
+        ->add_option("--only", args->only,
+                     "comma-separated: deform, render, suite, latency, throughput, fanout")
+        ->capture_default_str();
+    command->add_option("--clip", args->clip,
+                        "OpenFace CSV to stream (fan-out needs one; default packets: the six "
+                        "basic expressions)");
+    command->add_option("--clients", args->clients, "fan-out client counts")->capture_default_str();
+    command->add_option("--windows", args->windows, "windows for packets per second")
+        ->capture_default_str();
+    command->add_option("--size", args->size, "render size WIDTHxHEIGHT")->capture_default_str();
+    command->add_flag("--quick", args->quick, "tiny runs: checks that everything works");
+    command->callback([args] { runBench(*args); });
+}
+
+}  // namespace facsimile::app

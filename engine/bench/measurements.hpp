@@ -1,0 +1,150 @@
+#pragma once
+// The measurements behind docs/benchmarks.md, shared by the Google Benchmark programs
+// (tests/bench) and `facsimile bench`, so that both print the same figures:
+//
+//  - deformation per frame with every channel active, on the shipped mesh and on meshes
+//    subdivided to 4x and 16x the triangles: the precomputed job against the every-vertex
+//    reference, timed in the same run;
+//  - frames per second rendering the face offscreen (EGL), and the whole suite as a process;
+//  - loopback latency from the server's send to the key frame entering Playout, and packets per
+//    second for a window;
+//  - fan-out: many lightweight clients receiving a clip at its own rate from one server.
+//
+// Everything runs on loopback in this process, except the suite, which is started as a child
+// process and needs a display (xvfb-run). Functions throw std::runtime_error naming what failed.
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "face/face_model.hpp"
+#include "stream/player.hpp"
+#include "stream/source.hpp"
+
+namespace facsimile::bench {
+
+// ---- deformation --------------------------------------------------------------------------
+
+/// `model` with its mesh subdivided `levels` times (face/subdivide.hpp) and the rig's influence
+/// precomputed again on the new mesh. The rig is the same.
+face::FaceModel subdividedFace(const face::FaceModel& model, int levels);
+
+/// Every channel of `rig` at half its range: each muscle and the jaw active.
+std::vector<float> everyChannelActive(const face::Rig& rig);
+
+struct DeformTiming {
+    int levels{0};
+    std::size_t vertices{0};
+    std::size_t triangles{0};
+    std::size_t influences{0};   ///< vertices visited per frame by the precomputed job
+    double precomputed_us{0.0};  ///< DeformJob::run, per frame (normals included)
+    double reference_us{0.0};    ///< DeformJob::runReference, per frame
+    double speedup() const { return precomputed_us > 0 ? reference_us / precomputed_us : 0.0; }
+};
+
+/// Times both jobs on `model` (already subdivided as wanted), alternating batches for about
+/// `seconds` in all; each figure is the median over its batches.
+DeformTiming timeDeformation(const face::FaceModel& model, int levels, double seconds);
+
+// ---- rendering ----------------------------------------------------------------------------
+
+struct RenderTiming {
+    int width{0};
+    int height{0};
+    int frames{0};
+    double fps_with_readback{0.0};  ///< OffscreenRenderer::render: deform, draw, read the pixels
+    double fps_draw_only{0.0};      ///< OffscreenRenderer::draw: deform, draw, glFinish
+    std::string renderer;           ///< GL_RENDERER
+};
+
+/// Renders `frames` frames each way (every channel active, front view, default options) after a
+/// few warm-up frames. Throws render::ContextError when there is no OpenGL.
+RenderTiming timeFaceRendering(const face::FaceModel& model, int width, int height, int frames);
+
+struct SuiteTiming {
+    bool measured{false};
+    std::string skipped;  ///< why not, when !measured
+    int width{0};
+    int height{0};
+    int frames{0};                ///< frames_long - frames_short
+    double fps{0.0};              ///< frames / (time(long run) - time(short run))
+    double startup_seconds{0.0};  ///< the short run's time minus its frames at `fps`
+};
+
+/// Runs `executable --quit-after-frames N` (the whole suite: GLFW window, ImGui, every panel, the
+/// face viewport) for N = frames_short and frames_long with a window of width x height (through a
+/// settings file in a temporary config folder), and takes the difference, so that start-up
+/// cancels out. Needs $DISPLAY; otherwise returns measured = false with the reason.
+SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int height,
+                      int frames_short, int frames_long);
+
+// ---- the stream on loopback -------------------------------------------------------------
+
+/// The shipped AU library (calibrated on the shipped rig), co-occurrence rules and expression
+/// names: what `facsimile play` plays with.
+stream::PlayerResources shippedPlayerResources();
+
+/// Paper packets to stream in the benchmarks: `clip`'s own when given (an OpenFace CSV), else
+/// the six basic expressions; cycled to `count`.
+std::vector<std::string> benchmarkPackets(const stream::StreamSource* clip, std::size_t count);
+
+struct LatencyReport {
+    int window{1};
+    double rate_hz{0.0};
+    std::size_t samples{0};
+    double p50_us{0.0};
+    double p99_us{0.0};
+    double max_us{0.0};
+    double mean_us{0.0};
+};
+
+/// Streams `packets` at `rate_hz` (slow enough that Playout is empty when each arrives) to a
+/// Player with the shipped resources, and measures, per packet, the time from the server handing
+/// it to the socket (Server::setSendObserver) to its key frame entering Playout
+/// (Player::setPlayoutObserver): TCP on loopback, the reader, blender, mixer and buffers.
+LatencyReport measureLatency(const std::vector<std::string>& packets, double rate_hz, int window,
+                             const stream::PlayerResources& resources);
+
+struct ThroughputReport {
+    int window{1};
+    bool player{true};  ///< false: a raw client that only parses and acknowledges
+    std::size_t packets{0};
+    double seconds{0.0};
+    double packets_per_second{0.0};
+};
+
+/// Streams `packets` as fast as flow control allows with `window`, to a Player (whose playback
+/// is driven by a manual clock, so only the network, the reader and evaluation count) or to a raw
+/// client that acknowledges each packet as it is parsed. Time runs from the first packet sent to
+/// the last one received.
+ThroughputReport measureThroughput(const std::vector<std::string>& packets, int window,
+                                   bool with_player, const stream::PlayerResources& resources);
+
+struct FanOutReport {
+    int clients{0};
+    std::size_t frames{0};           ///< frames of the clip each client receives
+    double frame_seconds{0.0};       ///< the clip's frame interval: the keep-up bound
+    double wall_seconds{0.0};        ///< first connection to the last end of transmission
+    std::size_t completed{0};        ///< clients that received every frame and {-2}
+    std::size_t kept_up{0};          ///< completed, and never more than one frame late
+    double worst_lag_ms{0.0};        ///< the latest any packet came against its timestamp
+    double p99_lag_ms{0.0};          ///< over every packet of every client
+    double server_cpu_seconds{0.0};  ///< the server thread's CPU over the whole run
+    double client_cpu_seconds{0.0};  ///< the client pool's thread, to show it was not the limit
+    /// Server CPU per client, as a share of one core while streaming.
+    double serverCorePercentPerClient() const;
+    double serverCorePercent() const;
+    double clientCorePercent() const;
+};
+
+/// Serves `clip` (timed, its first `frames` frames; 0 for all) with the paper's stop and wait,
+/// to `clients` raw-socket clients on one thread of an asio pool, all connecting at once. Each
+/// client acknowledges every packet. A packet's lag is its arrival minus its timestamp, less the
+/// smallest such difference among the client's packets (the server never sends early, so the
+/// best-aligned packet marks the schedule the client should have kept). Raises the open-file limit
+/// as far as allowed. Throws when the clip is untimed or has fewer than two frames.
+FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::size_t frames);
+
+}  // namespace facsimile::bench

@@ -1,0 +1,138 @@
+// The Network panel and the suite's stream session in a headless ImGui context, over loopback:
+// the stream mode offered from the panel, and RECONNECT after the server is restarted.
+
+#include <doctest/doctest.h>
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "face/face_model.hpp"
+#include "stream/server.hpp"
+#include "stream/source.hpp"
+#include "ui/imgui_harness.hpp"
+#include "ui/panel_network.hpp"
+#include "ui/stream_session.hpp"
+#include "ui/suite_state.hpp"
+
+using namespace facsimile;
+using stream::ConnectionState;
+
+namespace {
+
+const face::FaceModel& shippedFace() {
+    static const face::FaceModel model =
+        face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
+    return model;
+}
+
+/// Updates the session (as the suite does each frame) until `done` holds or 10 s pass.
+bool updateUntil(ui::StreamSession& session, ui::SuiteState& state,
+                 const std::function<bool(const stream::PlayerSnapshot&)>& done) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < until) {
+        session.update(state);
+        if (done(session.snapshot())) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+}
+
+std::unique_ptr<stream::Server> serve(const char* script_text, std::uint16_t port, bool loop) {
+    stream::ServerSettings settings;
+    settings.host = "127.0.0.1";
+    settings.port = port;
+    settings.loop = loop;
+    settings.rate_hz = 200.0;
+    auto server = std::make_unique<stream::Server>(
+        stream::parseScript(script_text, "test script", nullptr), settings);
+    server->start();
+    return server;
+}
+
+}  // namespace
+
+TEST_CASE("RECONNECT on the Network panel continues the face after the server restarts") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    auto server = serve("12\n26\n1+2\n", 0, true);
+    const std::uint16_t port = server->port();
+
+    ui::StreamSession session;
+    session.use_demo_server = false;
+    session.settings.host = "127.0.0.1";
+    session.settings.port = port;
+    session.settings.speed_ms = 1;
+    ui::NetworkPanel panel(session);
+    test::ImGuiHarness harness(ImVec2(1100, 700));
+    auto draw = [&] { panel.draw(state); };
+
+    REQUIRE(session.start(state));
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.counters.packets_played >= 3;
+    }));
+    CHECK_FALSE(session.canReconnect());  // a healthy session has nothing to reconnect
+
+    server->stop();  // the whole server goes away mid-stream
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Failed;
+    }));
+    CHECK(state.status_is_error);
+    CHECK(state.status.find("Connection failed") != std::string::npos);
+    REQUIRE(session.canReconnect());
+    const auto face_before = state.activations;
+
+    server = serve("25\n", port, false);  // restarted on the same port, a stream that ends
+    const auto button = harness.locate("RECONNECT", draw);
+    REQUIRE(button);
+    harness.click(*button, draw);
+    CHECK(state.status == "Reconnecting to 127.0.0.1:" + std::to_string(port) + " (session 2)");
+    CHECK(session.snapshot().session == 2);
+    CHECK(state.activations == face_before);  // nothing jumps: the new session starts here
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Ended && s.finished;
+    }));
+    const auto& log = session.snapshot().log;
+    REQUIRE_FALSE(log.empty());
+    CHECK(log.front().text.find("reconnecting to 127.0.0.1:" + std::to_string(port) +
+                                " (session 2)") != std::string::npos);
+    CHECK(session.snapshot().counters.packets_played == 1);
+    CHECK_FALSE(session.canReconnect());
+    session.stop();
+}
+
+TEST_CASE("the stream mode chosen on the panel is offered, and the demo server grants it") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    for (const auto mode : {stream::StreamMode::Changes, stream::StreamMode::Keyframes}) {
+        CAPTURE(stream::streamModeName(mode));
+        ui::StreamSession session;
+        session.encoding.mode = mode;
+        session.settings.speed_ms = 20;  // the demo's untimed script is paced at 50 packets/s
+        REQUIRE(session.start(state));
+        REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+            return s.counters.packets_played >= 2;
+        }));
+        CHECK(session.snapshot().stream_mode == stream::streamModeName(mode));
+        CHECK(session.snapshot().counters.errors == 0);
+        session.stop();
+    }
+    // The paper's protocol offers nothing and gets paper packets.
+    ui::StreamSession paper;
+    REQUIRE(paper.start(state));
+    REQUIRE(updateUntil(paper, state, [](const stream::PlayerSnapshot& s) {
+        return s.counters.packets_received >= 2;
+    }));
+    CHECK(paper.snapshot().stream_mode.empty());
+    paper.stop();
+}
+
+TEST_CASE("a demo source that cannot be served is reported, and nothing starts") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    ui::StreamSession session;
+    session.demo_source = "no-such-clip.csv";
+    CHECK_FALSE(session.start(state));
+    CHECK_FALSE(session.active());
+    CHECK(state.status_is_error);
+    CHECK(state.status.find("no-such-clip.csv") != std::string::npos);
+}
