@@ -69,6 +69,8 @@ add_test(NAME "app: the suite opens, draws frames and saves a screenshot"
 # The suite keeps its settings in the user's configuration folder; tests get their own.
 set_tests_properties("app: the suite opens, draws frames and saves a screenshot" PROPERTIES
                      ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config")
+add_test(NAME "app: the suite refuses a --connect that is no address"
+         COMMAND ${EXPECT_FAILURE} "--connect" ${FACSIMILE_EXE} --connect host:port --quit-after-frames 1)
 add_test(NAME "app: render draws the neutral face"
          COMMAND ${FACSIMILE_EXE} render -o ${CMAKE_CURRENT_BINARY_DIR}/neutral.png --size 320x240)
 add_test(NAME "app: render with muscles, a view and overlays"

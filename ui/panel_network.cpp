@@ -24,8 +24,9 @@ ImVec4 stateColour(stream::ConnectionState state) {
     }
 }
 
-bool intField(const char* label, int& value, int min, int max, const char* help) {
-    ImGui::SetNextItemWidth(ImGui::GetFontSize() * 6);
+bool intField(const char* label, int& value, int min, int max, const char* help,
+              float width_in_fonts = 6.0f) {
+    ImGui::SetNextItemWidth(ImGui::GetFontSize() * width_in_fonts);
     bool changed = ImGui::InputInt(label, &value, 1, 10);
     if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s (%d..%d)", help, min, max);
     return changed;
@@ -60,7 +61,7 @@ void NetworkPanel::drawSettings(SuiteState& state) {
         ImGui::SetNextItemWidth(ImGui::GetFontSize() * 9);
         if (ImGui::InputText("IP Address", host_, sizeof host_)) s.host = host_;
         ImGui::SameLine();
-        intField("Port", s.port, 1, 65535, "the server's TCP port");
+        intField("Port", s.port, 1, 65535, "the server's TCP port", 8.0f);
     }
     intField("Buffer Size", s.buffer_size, 1, stream::PlayerSettings::kMaxBufferSize,
              "Receiver buffer, packets");
@@ -101,7 +102,8 @@ void NetworkPanel::drawSettings(SuiteState& state) {
     if (ImGui::Button("RECONNECT")) session_.reconnect(state);
     if (!can_reconnect) ImGui::EndDisabled();
     if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
-        ImGui::SetTooltip("After a failed session: connect again, starting from the face shown\n(what the failed "
+        ImGui::SetTooltip(
+            "After a failed session: connect again, starting from the face shown\n(what the failed "
             "session has not played yet is dropped)");
     ImGui::SameLine();
     const auto& snap = session_.snapshot();

@@ -1,24 +1,28 @@
 #include "ui/suite.hpp"
 
-#include <algorithm>
-#include <cstdio>
-#include <memory>
-#include <vector>
-
+// epoxy must come before anything that includes GL headers (GLFW, the ImGui backends).
 #include <epoxy/gl.h>
+// (the blank line keeps clang-format from sorting GLFW above epoxy)
+
 #include <GLFW/glfw3.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
 #include "face/face_model.hpp"
 #include "render/image_io.hpp"
+#include "stream/protocol.hpp"
 #include "ui/panel_au_library.hpp"
 #include "ui/panel_buffers.hpp"
-#include "ui/panel_network.hpp"
 #include "ui/panel_composer.hpp"
 #include "ui/panel_inspector.hpp"
 #include "ui/panel_muscles.hpp"
+#include "ui/panel_network.hpp"
 #include "ui/panel_viewport.hpp"
 #include "ui/settings.hpp"
 #include "ui/shell.hpp"
@@ -34,7 +38,7 @@ void glfwErrorToStderr(int code, const char* description) {
 
 // Fonts are rebuilt at the new size (not stretched), and the style scaled from the defaults.
 class UiScale {
-public:
+  public:
     void apply(float scale) {
         scale_ = std::clamp(scale, 0.5f, 4.0f);
         ImGuiIO& io = ImGui::GetIO();
@@ -54,7 +58,7 @@ public:
     }
     float scale() const { return scale_; }
 
-private:
+  private:
     float scale_ = 1.0f;
 };
 
@@ -72,7 +76,8 @@ std::vector<std::unique_ptr<Panel>> makePanels(StreamSession& stream) {
 }
 
 bool saveWindowScreenshot(const std::string& path, int width, int height) {
-    render::Image image{width, height, std::vector<std::uint8_t>(static_cast<std::size_t>(width) * height * 4)};
+    render::Image image{width, height,
+                        std::vector<std::uint8_t>(static_cast<std::size_t>(width) * height * 4)};
     std::vector<std::uint8_t> rows(image.rgba.size());
     glReadBuffer(GL_BACK);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -99,7 +104,8 @@ int runSuite(const SuiteOptions& options) {
     glfwSetErrorCallback(glfwErrorToStderr);
     if (!glfwInit()) {
         std::fprintf(stderr,
-                     "facsimile: cannot open a window (no display?). Run it in a desktop session, or under a "
+                     "facsimile: cannot open a window (no display?). Run it in a desktop session, "
+                     "or under a "
                      "virtual display:\n  xvfb-run -a -s '-screen 0 1600x1000x24' facsimile\n"
                      "Batch rendering needs no display: facsimile render --help\n");
         return 1;
@@ -127,7 +133,8 @@ int runSuite(const SuiteOptions& options) {
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
     ImGuiIO& io = ImGui::GetIO();
-    io.IniFilename = nullptr;  // settings live in the user's config folder, never the working directory
+    io.IniFilename =
+        nullptr;  // settings live in the user's config folder, never the working directory
     ImGui_ImplGlfw_InitForOpenGL(window, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
     UiScale ui_scale;
@@ -143,7 +150,8 @@ int runSuite(const SuiteOptions& options) {
         state.connection_summary = [&stream] { return stream.summary(); };
         Shell shell(state, makePanels(stream),
                     ShellHooks{[window] { glfwSetWindowShouldClose(window, GLFW_TRUE); },
-                               [&ui_scale](float s) { ui_scale.apply(s); }, [&ui_scale] { return ui_scale.scale(); },
+                               [&ui_scale](float s) { ui_scale.apply(s); },
+                               [&ui_scale] { return ui_scale.scale(); },
                                [&stream, &state] { stream.update(state); }});
         shell.applySettings(loaded.settings);
         if (!loaded.problem.empty()) state.setStatus(loaded.problem, true);
@@ -155,7 +163,13 @@ int runSuite(const SuiteOptions& options) {
         }
         stream.demo_source = options.stream_source;
         if (auto mode = stream::parseStreamMode(options.stream_mode)) stream.encoding.mode = *mode;
-        if (options.stream) stream.start(state);
+        if (!options.connect.empty()) {
+            const stream::HostPort address = stream::parseHostPort(options.connect);
+            stream.use_demo_server = false;
+            stream.settings.host = address.host;
+            stream.settings.port = address.port;
+        }
+        if (options.stream || !options.connect.empty()) stream.start(state);
         if (!options.expression.empty()) {
             try {
                 state.compose(state.data.expressions.resolve(options.expression));
@@ -184,7 +198,8 @@ int runSuite(const SuiteOptions& options) {
             ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
             ++frames;
             if (scripted && frames >= options.quit_after_frames) {
-                if (!options.screenshot.empty() && !saveWindowScreenshot(options.screenshot, fb_width, fb_height)) {
+                if (!options.screenshot.empty() &&
+                    !saveWindowScreenshot(options.screenshot, fb_width, fb_height)) {
                     exit_code = 1;
                 }
                 glfwSwapBuffers(window);

@@ -11,8 +11,13 @@
 
 #include "facs/atomic_file.hpp"
 #include "facs/library.hpp"
+#include "temp_files.hpp"
 
 using namespace facsimile::facs;
+using facs_test::folderContents;
+using facs_test::readFile;
+using facs_test::TempDir;
+using facs_test::writeFile;
 namespace fs = std::filesystem;
 
 namespace facs_test {
@@ -20,45 +25,6 @@ ChannelSet rigChannels();
 }
 
 namespace {
-
-/// A fresh directory under the system temp folder, removed with everything in it at scope end.
-class TempDir {
-  public:
-    TempDir() {
-        std::random_device seed;
-        path_ = fs::temp_directory_path() / ("facsimile-facs-test-" + std::to_string(seed()));
-        fs::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ignored);
-        fs::remove_all(path_, ignored);
-    }
-    const fs::path& path() const { return path_; }
-
-  private:
-    fs::path path_;
-};
-
-std::string readFile(const fs::path& path) {
-    std::ifstream stream(path, std::ios::binary);
-    std::ostringstream text;
-    text << stream.rdbuf();
-    return text.str();
-}
-
-void writeFile(const fs::path& path, const std::string& text) {
-    std::ofstream stream(path, std::ios::binary);
-    stream << text;
-}
-
-std::vector<std::string> folderContents(const fs::path& folder) {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(folder))
-        names.push_back(entry.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-}
 
 std::string withUnits(const std::string& units) {
     return R"({"format": "facsimile.au-library", "version": 1, "units": {)" + units + "}}";

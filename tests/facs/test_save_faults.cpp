@@ -30,8 +30,13 @@
 
 #include "facs/atomic_file.hpp"
 #include "facs/library.hpp"
+#include "temp_files.hpp"
 
 using namespace facsimile::facs;
+using facs_test::folderContents;
+using facs_test::readFile;
+using facs_test::TempDir;
+using facs_test::writeFile;
 namespace fs = std::filesystem;
 
 namespace facs_test {
@@ -39,43 +44,6 @@ ChannelSet rigChannels();
 }
 
 namespace {
-
-class Folder {
-  public:
-    Folder() {
-        std::random_device seed;
-        path_ = fs::temp_directory_path() / ("facsimile-save-faults-" + std::to_string(seed()));
-        fs::create_directories(path_);
-    }
-    ~Folder() {
-        std::error_code ignored;
-        fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ignored);
-        fs::remove_all(path_, ignored);
-    }
-    const fs::path& path() const { return path_; }
-
-  private:
-    fs::path path_;
-};
-
-std::string readFile(const fs::path& path) {
-    std::ifstream stream(path, std::ios::binary);
-    std::ostringstream text;
-    text << stream.rdbuf();
-    return text.str();
-}
-
-void writeFile(const fs::path& path, const std::string& text) {
-    std::ofstream(path, std::ios::binary) << text;
-}
-
-std::vector<std::string> folderContents(const fs::path& folder) {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(folder))
-        names.push_back(entry.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-}
 
 AuLibrary calibratedLibrary() {
     AuLibrary library(facs_test::rigChannels());
@@ -163,7 +131,7 @@ std::string checkFailedSave(const AuLibrary& library, const fs::path& path,
 }  // namespace
 
 TEST_CASE("saving into a read-only folder leaves the old file intact and says why") {
-    Folder folder;
+    TempDir folder;
     const AuLibrary library = calibratedLibrary();
 
     SUBCASE("a read-only file system (real EROFS, or injected)") {
@@ -207,7 +175,7 @@ TEST_CASE("saving into a read-only folder leaves the old file intact and says wh
 }
 
 TEST_CASE("saving onto a full disk leaves the old file intact and says why") {
-    Folder folder;
+    TempDir folder;
     const AuLibrary library = calibratedLibrary();
 
     SUBCASE("writes that the kernel refuses with ENOSPC (/dev/full)") {

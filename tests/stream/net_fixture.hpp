@@ -1,7 +1,8 @@
 #pragma once
-// Loopback fixtures for the fault tests (test_faults.cpp): a server log to search, a bare TCP
-// peer and listener like `nc` to misbehave with, and bounded waits. Every wait gives up after
-// kTimeout, so a broken test fails instead of hanging.
+// Loopback fixtures for the network tests (test_network.cpp, test_extension_network.cpp,
+// test_faults.cpp): a test library, a server log to search, a bare TCP peer and listener like
+// `nc` to misbehave with, and bounded waits. Every wait gives up after kTimeout, so a broken test
+// fails instead of hanging.
 
 #include <doctest/doctest.h>
 #include <sys/socket.h>
@@ -35,6 +36,7 @@ inline facsimile::stream::PlayerResources testResources() {
     facs::AuLibrary library(facs::ChannelSet(
         {{"Brow", 0.0f, 1.0f}, {"Lid", 0.0f, 1.0f}, {"Smile", 0.0f, 1.0f}, {"Jaw", 0.0f, 1.0f}}));
     library.record(facs::AuKey(1), {{"Brow", 1.0f}});
+    library.record(facs::AuKey(2), {{"Brow", 0.5f}});
     library.record(facs::AuKey(5), {{"Lid", 1.0f}});
     library.record(facs::AuKey(12), {{"Smile", 1.0f}});
     library.record(facs::AuKey(26), {{"Jaw", 1.0f}});
@@ -81,10 +83,9 @@ class ServerLog {
     }
     std::size_t count(std::string_view text) const {
         std::lock_guard lock(mutex_);
-        return static_cast<std::size_t>(
-            std::count_if(lines_.begin(), lines_.end(), [&](const std::string& line) {
-                return line.find(text) != std::string::npos;
-            }));
+        return static_cast<std::size_t>(std::count_if(
+            lines_.begin(), lines_.end(),
+            [&](const std::string& line) { return line.find(text) != std::string::npos; }));
     }
     bool contains(std::string_view text) const { return count(text) > 0; }
     bool waitFor(std::string_view text) const {
@@ -137,21 +138,28 @@ bool waitUntil(const facsimile::stream::Player& player, Predicate predicate) {
     }
 }
 
-/// Drives the Playback Controller with a manual clock until the session is over; returns how
-/// many key frames were reached.
-inline std::size_t playToEnd(facsimile::stream::Player& player,
-                             facsimile::stream::ManualClock& clock) {
-    std::size_t reached = 0;
+/// Drives the Playback Controller with a manual clock, `step` a frame, until the session is over;
+/// returns the key frames reached, in order.
+inline std::vector<std::string> playToEnd(facsimile::stream::Player& player,
+                                          facsimile::stream::ManualClock& clock,
+                                          facsimile::stream::Clock::duration step) {
+    std::vector<std::string> reached;
     const auto deadline = SteadyClock::now() + kTimeout;
     while (!player.finished()) {
         REQUIRE_MESSAGE(SteadyClock::now() < deadline, "the player did not finish in time");
-        clock.advance(5ms);
+        clock.advance(step);
         const facsimile::stream::PlaybackFrame& frame = player.update();
-        reached += frame.reached.size();
+        reached.insert(reached.end(), frame.reached.begin(), frame.reached.end());
         if (frame.current_frame_state == 0 && frame.reached.empty())
-            std::this_thread::sleep_for(1ms);
+            std::this_thread::sleep_for(1ms);  // waiting for the network
     }
     return reached;
+}
+
+/// The same in steps of 5 ms; returns how many key frames were reached.
+inline std::size_t playToEnd(facsimile::stream::Player& player,
+                             facsimile::stream::ManualClock& clock) {
+    return playToEnd(player, clock, 5ms).size();
 }
 
 /// True when any log entry of the snapshot contains `text`.
@@ -206,6 +214,28 @@ class RawPeer {
         }
         return take(buffered_.find('}') + 1);
     }
+
+    /// True when the other side closes within kTimeout (bytes before the close are discarded).
+    bool waitForClose() {
+        bool closed = false;
+        readUntilClose(closed);
+        return closed;
+    }
+
+    /// As a paper client: acknowledges every data packet until {-2} (not an extension's accept);
+    /// returns everything read, {-2} included, or what came then "<no end>".
+    std::string readToEnd() {
+        std::string all;
+        while (true) {
+            const std::string packet = readPacket();
+            if (packet.empty()) return all + "<no end>";
+            all += packet;
+            if (packet == "{-2}") return all;
+            if (packet[1] != '=' && !send("{1}")) return all + "<no end>";
+        }
+    }
+
+    tcp::socket& socket() { return socket_; }
 
     /// Everything until the peer closes; "" and false in `closed` after kTimeout.
     std::string readUntilClose(bool& closed) {

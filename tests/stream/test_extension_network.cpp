@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "facs/library.hpp"
+#include "net_fixture.hpp"
 #include "stream/clock.hpp"
 #include "stream/encoding.hpp"
 #include "stream/player.hpp"
@@ -24,44 +25,26 @@
 #include "stream/source.hpp"
 
 using namespace facsimile;
+using namespace net_fixture;
 using namespace std::chrono_literals;
-using asio::ip::tcp;
 using stream::ConnectionState;
 using stream::ManualClock;
 using stream::Player;
 using stream::PlayerSnapshot;
 using stream::Server;
 using stream::StreamMode;
-using SteadyClock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr auto kTimeout = 30s;
-
-facs::AuLibrary testLibrary() {
-    facs::AuLibrary library(facs::ChannelSet(
-        {{"Brow", 0.0f, 1.0f}, {"Lid", 0.0f, 1.0f}, {"Smile", 0.0f, 1.0f}, {"Jaw", 0.0f, 1.0f}}));
-    library.record(facs::AuKey(1), {{"Brow", 1.0f}});
-    library.record(facs::AuKey(5), {{"Lid", 1.0f}});
-    library.record(facs::AuKey(12), {{"Smile", 1.0f}});
-    library.record(facs::AuKey(26), {{"Jaw", 1.0f}});
-    return library;
-}
-
-stream::PlayerSettings playerSettings(std::uint16_t port, std::vector<StreamMode> extensions,
-                                      int speed_ms = 1) {
+/// A player offering `extensions` in its hello (none: the paper's protocol).
+stream::PlayerSettings offeringSettings(std::uint16_t port, std::vector<StreamMode> extensions,
+                                        int speed_ms = 1) {
     stream::PlayerSettings settings;
     settings.port = port;
     settings.speed_ms = speed_ms;
     settings.use_rules = false;
     settings.extensions = std::move(extensions);
     return settings;
-}
-
-stream::PlayerResources testResources() {
-    stream::PlayerResources resources;
-    resources.library = testLibrary();
-    return resources;
 }
 
 /// A timed source from a script, frame i at `seconds[i]`.
@@ -85,156 +68,12 @@ stream::StreamSource risingAndFalling() {
     return timedScript(script, seconds);
 }
 
-class ServerLog {
-  public:
-    Server::LogSink sink() {
-        return [this](const std::string& line) {
-            std::lock_guard lock(mutex_);
-            lines_.push_back(line);
-        };
-    }
-    bool contains(const std::string& text) const {
-        std::lock_guard lock(mutex_);
-        return std::any_of(lines_.begin(), lines_.end(), [&](const std::string& line) {
-            return line.find(text) != std::string::npos;
-        });
-    }
-
-  private:
-    mutable std::mutex mutex_;
-    std::vector<std::string> lines_;
-};
-
-std::unique_ptr<Server> startServer(stream::StreamSource source, ServerLog& log,
-                                    stream::ServerSettings settings) {
-    settings.host = "127.0.0.1";
-    settings.port = 0;
-    auto server = std::make_unique<Server>(std::move(source), settings, log.sink());
-    server->start();
-    return server;
-}
-
 stream::ServerSettings serving(StreamMode mode, double tolerance = 0.05) {
     stream::ServerSettings settings;
     settings.encoding.mode = mode;
     settings.encoding.tolerance = tolerance;
     return settings;
 }
-
-template <class Predicate>
-bool waitUntil(const Player& player, Predicate predicate) {
-    const auto deadline = SteadyClock::now() + kTimeout;
-    while (true) {
-        const PlayerSnapshot snapshot = player.snapshot();
-        if (predicate(snapshot)) return true;
-        if (SteadyClock::now() > deadline) return false;
-        player.waitForChange(snapshot.version, 20ms);
-    }
-}
-
-std::vector<std::string> playToEnd(Player& player, ManualClock& clock,
-                                   stream::Clock::duration step) {
-    std::vector<std::string> reached;
-    const auto deadline = SteadyClock::now() + kTimeout;
-    while (!player.finished()) {
-        REQUIRE_MESSAGE(SteadyClock::now() < deadline, "the player did not finish in time");
-        clock.advance(step);
-        const stream::PlaybackFrame& frame = player.update();
-        reached.insert(reached.end(), frame.reached.begin(), frame.reached.end());
-        if (frame.current_frame_state == 0 && frame.reached.empty())
-            std::this_thread::sleep_for(1ms);
-    }
-    return reached;
-}
-
-/// A bare TCP peer like `nc`, with deadlines.
-class RawPeer {
-  public:
-    explicit RawPeer(tcp::socket socket) : socket_(std::move(socket)) {
-        socket_.non_blocking(true);
-    }
-    static std::unique_ptr<RawPeer> connect(asio::io_context& io, std::uint16_t port) {
-        tcp::socket socket(io);
-        socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
-        return std::make_unique<RawPeer>(std::move(socket));
-    }
-
-    void send(std::string_view bytes) {
-        asio::error_code ec;
-        asio::write(socket_, asio::buffer(bytes.data(), bytes.size()), ec);
-        while (ec == asio::error::would_block) {
-            std::this_thread::sleep_for(1ms);
-            asio::write(socket_, asio::buffer(bytes.data(), bytes.size()), ec);
-        }
-        REQUIRE_MESSAGE(!ec, "send failed: " << ec.message());
-    }
-
-    /// Bytes up to and including the next '}', or "" after kTimeout or at the end.
-    std::string readPacket() {
-        const auto deadline = SteadyClock::now() + kTimeout;
-        while (buffered_.find('}') == std::string::npos) {
-            if (eof_ || SteadyClock::now() > deadline) return "";
-            char chunk[4096];
-            asio::error_code ec;
-            const std::size_t n = socket_.read_some(asio::buffer(chunk), ec);
-            if (ec == asio::error::would_block)
-                std::this_thread::sleep_for(1ms);
-            else if (ec)
-                eof_ = true;
-            else
-                buffered_.append(chunk, n);
-        }
-        const std::size_t end = buffered_.find('}') + 1;
-        std::string packet = buffered_.substr(0, end);
-        buffered_.erase(0, end);
-        return packet;
-    }
-
-    /// Acknowledges every data packet until {-2}; returns everything read, {-2} included.
-    std::string readToEnd() {
-        std::string all;
-        while (true) {
-            const std::string packet = readPacket();
-            if (packet.empty()) return all + "<no end>";
-            all += packet;
-            if (packet == "{-2}") return all;
-            if (packet[1] != '=') send("{1}");
-        }
-    }
-
-  private:
-    tcp::socket socket_;
-    std::string buffered_;
-    bool eof_ = false;
-};
-
-/// A bare listener on a free loopback port, to play a paper-only server.
-class RawListener {
-  public:
-    RawListener() {
-        acceptor_.open(tcp::v4());
-        acceptor_.bind(tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
-        acceptor_.listen();
-        acceptor_.non_blocking(true);
-    }
-    std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
-    std::unique_ptr<RawPeer> accept() {
-        const auto deadline = SteadyClock::now() + kTimeout;
-        while (true) {
-            asio::error_code ec;
-            tcp::socket socket(io_);
-            acceptor_.accept(socket, ec);
-            if (!ec) return std::make_unique<RawPeer>(std::move(socket));
-            REQUIRE_MESSAGE(ec == asio::error::would_block, "accept failed: " << ec.message());
-            REQUIRE_MESSAGE(SteadyClock::now() < deadline, "no client connected");
-            std::this_thread::sleep_for(1ms);
-        }
-    }
-
-  private:
-    asio::io_context io_;
-    tcp::acceptor acceptor_{io_};
-};
 
 std::string allPackets(const stream::StreamSource& source) {
     std::string bytes;
@@ -270,8 +109,7 @@ TEST_CASE("a server in an extension mode sends the paper's bytes to a peer witho
     for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes}) {
         ServerLog log;
         auto server = startServer(source, log, serving(mode));
-        asio::io_context io;
-        auto peer = RawPeer::connect(io, server->port());
+        auto peer = RawPeer::connect(server->port());
         CHECK(peer->readToEnd() == allPackets(source) + "{-2}");
         const auto status = onlyClient(*server);
         REQUIRE(status);
@@ -288,14 +126,13 @@ TEST_CASE("a hello that offers the server's mode gets an accept, then timed fram
         const stream::ServerSettings settings = serving(mode);
         ServerLog log;
         auto server = startServer(source, log, settings);
-        asio::io_context io;
-        auto peer = RawPeer::connect(io, server->port());
-        peer->send("{?changes,keyframes}");
+        auto peer = RawPeer::connect(server->port());
+        REQUIRE(peer->send("{?changes,keyframes}"));
         // Frame 0 left on connection, before the hello arrived: the paper's packet. The switch
         // comes at the next packet, based on it.
         CHECK(peer->readPacket() == source.frames[0].packet);
         CHECK(peer->readPacket() == "{=" + std::string(stream::streamModeName(mode)) + "@0}");
-        peer->send("{1}");
+        REQUIRE(peer->send("{1}"));
         const std::string rest = peer->readToEnd();
         CHECK(rest == expectedAfterFirstFrame(source, settings.encoding, track) + "{-2}");
         if (mode == StreamMode::Keyframes) CHECK(rest.size() < allPackets(source).size());
@@ -319,12 +156,11 @@ TEST_CASE("a hello for another mode, an unknown one, or to a paper server falls 
         CAPTURE(c.hello);
         ServerLog log;
         auto server = startServer(source, log, serving(c.server_mode));
-        asio::io_context io;
-        auto peer = RawPeer::connect(io, server->port());
-        peer->send(c.hello);
+        auto peer = RawPeer::connect(server->port());
+        REQUIRE(peer->send(c.hello));
         CHECK(peer->readPacket() == source.frames[0].packet);
         CHECK(peer->readPacket() == "{=full}");
-        peer->send("{1}");
+        REQUIRE(peer->send("{1}"));
         CHECK(peer->readToEnd() ==
               allPackets(source).substr(source.frames[0].packet.size()) + "{-2}");
         const auto status = onlyClient(*server);
@@ -338,12 +174,11 @@ TEST_CASE("a second hello is ignored, and a script needs --rate for an extension
     ServerLog log;
     const stream::StreamSource source = risingAndFalling();
     auto server = startServer(source, log, serving(StreamMode::Changes));
-    asio::io_context io;
-    auto peer = RawPeer::connect(io, server->port());
-    peer->send("{?changes}{?changes}");
+    auto peer = RawPeer::connect(server->port());
+    REQUIRE(peer->send("{?changes}{?changes}"));
     CHECK(peer->readPacket() == source.frames[0].packet);
     CHECK(peer->readPacket() == "{=changes@0}");
-    peer->send("{1}");
+    REQUIRE(peer->send("{1}"));
     CHECK(peer->readToEnd().find("{=") == std::string::npos);
     CHECK(log.contains("a second hello; ignored"));
 
@@ -365,17 +200,17 @@ TEST_CASE(
         RawListener listener;
         ManualClock clock;
         Player player(
-            playerSettings(listener.port(), offer ? std::vector<StreamMode>{StreamMode::Changes,
-                                                                            StreamMode::Keyframes}
-                                                  : std::vector<StreamMode>{}),
+            offeringSettings(listener.port(), offer ? std::vector<StreamMode>{StreamMode::Changes,
+                                                                              StreamMode::Keyframes}
+                                                    : std::vector<StreamMode>{}),
             testResources(), clock);
         player.start();
         auto server = listener.accept();
-        server->send("{1,12}");
+        REQUIRE(server->send("{1,12}"));
         // The paper's server ignores what it does not know: the hello is just bytes to it.
         if (offer) CHECK(server->readPacket() == "{?changes,keyframes}");
         CHECK(server->readPacket() == "{1}");
-        server->send("{-2}");
+        REQUIRE(server->send("{-2}"));
         playToEnd(player, clock, 1ms);
         const PlayerSnapshot snapshot = player.snapshot();
         CHECK(snapshot.connection == ConnectionState::Ended);
@@ -389,12 +224,12 @@ TEST_CASE(
 TEST_CASE("a player rejects timed frames it did not negotiate, acknowledging each") {
     RawListener listener;
     ManualClock clock;
-    Player player(playerSettings(listener.port(), {}), testResources(), clock);
+    Player player(offeringSettings(listener.port(), {}), testResources(), clock);
     player.start();
     auto server = listener.accept();
-    server->send("{=keyframes}{@0,12}");
+    REQUIRE(server->send("{=keyframes}{@0,12}"));
     CHECK(server->readPacket() == "{1}");
-    server->send("{5}{-2}");
+    REQUIRE(server->send("{5}{-2}"));
     CHECK(server->readPacket() == "{1}");
     playToEnd(player, clock, 1ms);
     const PlayerSnapshot snapshot = player.snapshot();
@@ -412,7 +247,7 @@ TEST_CASE("changes and keyframes play end to end, every packet once") {
         ServerLog log;
         auto server = startServer(source, log, settings);
         ManualClock clock;
-        Player player(playerSettings(server->port(), {mode}), testResources(), clock);
+        Player player(offeringSettings(server->port(), {mode}), testResources(), clock);
         player.start();
         const std::vector<std::string> reached = playToEnd(player, clock, 1ms);
         const PlayerSnapshot snapshot = player.snapshot();
@@ -447,7 +282,7 @@ TEST_CASE("a key frame's time, not Player Speed, times its transition") {
     ServerLog log;
     auto server = startServer(source, log, serving(StreamMode::Keyframes));
     ManualClock clock;
-    Player player(playerSettings(server->port(), {StreamMode::Keyframes}, 100), testResources(),
+    Player player(offeringSettings(server->port(), {StreamMode::Keyframes}, 100), testResources(),
                   clock);
     player.start();
     REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) {
@@ -505,7 +340,7 @@ TEST_CASE("the real clip plays end to end in both extension modes") {
         ServerLog log;
         auto server = startServer(source, log, settings);
         ManualClock clock;
-        Player player(playerSettings(server->port(), {mode}), testResources(), clock);
+        Player player(offeringSettings(server->port(), {mode}), testResources(), clock);
         player.start();
         const std::vector<std::string> reached = playToEnd(player, clock, 1ms);
         const PlayerSnapshot snapshot = player.snapshot();

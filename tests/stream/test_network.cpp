@@ -19,52 +19,22 @@
 
 #include "facs/blender.hpp"
 #include "facs/library.hpp"
+#include "net_fixture.hpp"
 #include "stream/clock.hpp"
 #include "stream/player.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 
 using namespace facsimile;
+using namespace net_fixture;
 using namespace std::chrono_literals;
-using asio::ip::tcp;
 using stream::ConnectionState;
 using stream::ManualClock;
 using stream::Player;
 using stream::PlayerSnapshot;
 using stream::Server;
-using SteadyClock = std::chrono::steady_clock;
 
 namespace {
-
-/// Generous, for ThreadSanitizer builds on a loaded machine; the tests take far less.
-constexpr auto kTimeout = 30s;
-
-// ---- face data: four channels, five AUs, independent of the shipped calibration -------------
-
-facs::AuLibrary testLibrary() {
-    facs::AuLibrary library(facs::ChannelSet(
-        {{"Brow", 0.0f, 1.0f}, {"Lid", 0.0f, 1.0f}, {"Smile", 0.0f, 1.0f}, {"Jaw", 0.0f, 1.0f}}));
-    library.record(facs::AuKey(1), {{"Brow", 1.0f}});
-    library.record(facs::AuKey(2), {{"Brow", 0.5f}});
-    library.record(facs::AuKey(5), {{"Lid", 1.0f}});
-    library.record(facs::AuKey(12), {{"Smile", 1.0f}});
-    library.record(facs::AuKey(26), {{"Jaw", 1.0f}});
-    return library;
-}
-
-stream::PlayerResources testResources() {
-    stream::PlayerResources resources;
-    resources.library = testLibrary();
-    return resources;
-}
-
-stream::PlayerSettings settingsFor(std::uint16_t port, int speed_ms = 1) {
-    stream::PlayerSettings settings;
-    settings.port = port;
-    settings.speed_ms = speed_ms;
-    settings.use_rules = false;
-    return settings;
-}
 
 /// `count` distinct packets, so that order is visible: AU 1, 5, 12, 26 in turn, at rising
 /// intensities.
@@ -81,213 +51,6 @@ std::vector<std::string> packetsOf(const stream::StreamSource& source) {
     for (const stream::SourceFrame& frame : source.frames) packets.push_back(frame.packet);
     return packets;
 }
-
-// ---- server side ------------------------------------------------------------------------------
-
-/// Collects a server's log lines; thread-safe.
-class ServerLog {
-  public:
-    Server::LogSink sink() {
-        return [this](const std::string& line) {
-            std::lock_guard lock(mutex_);
-            lines_.push_back(line);
-        };
-    }
-    bool contains(const std::string& text) const {
-        std::lock_guard lock(mutex_);
-        return std::any_of(lines_.begin(), lines_.end(), [&](const std::string& line) {
-            return line.find(text) != std::string::npos;
-        });
-    }
-    bool waitFor(const std::string& text) const {
-        const auto deadline = SteadyClock::now() + kTimeout;
-        while (!contains(text)) {
-            if (SteadyClock::now() > deadline) return false;
-            std::this_thread::sleep_for(2ms);
-        }
-        return true;
-    }
-    std::string all() const {
-        std::lock_guard lock(mutex_);
-        std::string text;
-        for (const std::string& line : lines_) text += line + "\n";
-        return text;
-    }
-
-  private:
-    mutable std::mutex mutex_;
-    std::vector<std::string> lines_;
-};
-
-std::unique_ptr<Server> startServer(stream::StreamSource source, ServerLog& log,
-                                    stream::ServerSettings settings = {}) {
-    settings.host = "127.0.0.1";
-    settings.port = 0;
-    auto server = std::make_unique<Server>(std::move(source), settings, log.sink());
-    server->start();
-    return server;
-}
-
-/// Polls `predicate` until it holds or kTimeout passes.
-template <class Predicate>
-bool eventually(Predicate predicate) {
-    const auto deadline = SteadyClock::now() + kTimeout;
-    while (!predicate()) {
-        if (SteadyClock::now() > deadline) return false;
-        std::this_thread::sleep_for(2ms);
-    }
-    return true;
-}
-
-std::optional<stream::ClientStatus> clientStatus(const Server& server, std::uint64_t id) {
-    for (const stream::ClientStatus& status : server.clients())
-        if (status.id == id) return status;
-    return std::nullopt;
-}
-
-// ---- player side ------------------------------------------------------------------------------
-
-/// Waits until the player's snapshot satisfies `predicate`.
-template <class Predicate>
-bool waitUntil(const Player& player, Predicate predicate) {
-    const auto deadline = SteadyClock::now() + kTimeout;
-    while (true) {
-        const PlayerSnapshot snapshot = player.snapshot();
-        if (predicate(snapshot)) return true;
-        if (SteadyClock::now() > deadline) return false;
-        player.waitForChange(snapshot.version, 20ms);
-    }
-}
-
-/// Drives the Playback Controller with a manual clock until the session is over; returns the key
-/// frames reached, in order.
-std::vector<std::string> playToEnd(Player& player, ManualClock& clock,
-                                   stream::Clock::duration step) {
-    std::vector<std::string> reached;
-    const auto deadline = SteadyClock::now() + kTimeout;
-    while (!player.finished()) {
-        REQUIRE_MESSAGE(SteadyClock::now() < deadline, "the player did not finish in time");
-        clock.advance(step);
-        const stream::PlaybackFrame& frame = player.update();
-        reached.insert(reached.end(), frame.reached.begin(), frame.reached.end());
-        if (frame.current_frame_state == 0 && frame.reached.empty())
-            std::this_thread::sleep_for(1ms);  // waiting for the network
-    }
-    return reached;
-}
-
-// ---- raw TCP peers, for the protocol from outside --------------------------------------------
-
-/// A bare TCP peer like `nc`: reads and writes bytes with deadlines, nothing else.
-class RawPeer {
-  public:
-    static std::unique_ptr<RawPeer> connect(std::uint16_t port) {
-        auto peer = std::make_unique<RawPeer>();
-        peer->socket_.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
-        peer->socket_.non_blocking(true);
-        return peer;
-    }
-
-    tcp::socket& socket() { return socket_; }
-
-    void send(std::string_view bytes) {
-        asio::error_code ec;
-        while (!bytes.empty()) {
-            const std::size_t n = socket_.write_some(asio::buffer(bytes.data(), bytes.size()), ec);
-            if (ec == asio::error::would_block) {
-                std::this_thread::sleep_for(1ms);
-                continue;
-            }
-            REQUIRE_MESSAGE(!ec, "send failed: " << ec.message());
-            bytes.remove_prefix(n);
-        }
-    }
-
-    /// Everything that arrives within `duration` (less if the peer closes).
-    std::string readFor(std::chrono::milliseconds duration) {
-        const auto deadline = SteadyClock::now() + duration;
-        while (SteadyClock::now() < deadline && !eof_) poll();
-        return take(buffered_.size());
-    }
-
-    /// Bytes up to and including the first '}', or "" after kTimeout.
-    std::string readPacket() {
-        const auto deadline = SteadyClock::now() + kTimeout;
-        while (buffered_.find('}') == std::string::npos) {
-            if (eof_ || SteadyClock::now() > deadline) return "";
-            poll();
-        }
-        return take(buffered_.find('}') + 1);
-    }
-
-    /// True when the other side closes within kTimeout (bytes before the close are discarded).
-    bool waitForClose() {
-        const auto deadline = SteadyClock::now() + kTimeout;
-        while (!eof_ && SteadyClock::now() < deadline) {
-            poll();
-            buffered_.clear();
-        }
-        return eof_;
-    }
-
-  private:
-    void poll() {
-        char chunk[4096];
-        asio::error_code ec;
-        const std::size_t n = socket_.read_some(asio::buffer(chunk), ec);
-        if (ec == asio::error::would_block) {
-            std::this_thread::sleep_for(1ms);
-        } else if (ec) {
-            eof_ = true;
-        } else {
-            buffered_.append(chunk, n);
-        }
-    }
-
-    std::string take(std::size_t n) {
-        std::string out = buffered_.substr(0, n);
-        buffered_.erase(0, n);
-        return out;
-    }
-
-    asio::io_context io_;
-    tcp::socket socket_{io_};
-    std::string buffered_;
-    bool eof_ = false;
-
-    friend class RawListener;
-};
-
-/// A bare TCP listener on a free loopback port, to play a misbehaving server.
-class RawListener {
-  public:
-    RawListener() {
-        acceptor_.open(tcp::v4());
-        acceptor_.bind(tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
-        acceptor_.listen();
-        acceptor_.non_blocking(true);
-    }
-    std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
-
-    std::unique_ptr<RawPeer> accept() {
-        auto peer = std::make_unique<RawPeer>();
-        const auto deadline = SteadyClock::now() + kTimeout;
-        while (true) {
-            asio::error_code ec;
-            acceptor_.accept(peer->socket_, ec);
-            if (!ec) break;
-            REQUIRE_MESSAGE(ec == asio::error::would_block, "accept failed: " << ec.message());
-            REQUIRE_MESSAGE(SteadyClock::now() < deadline, "no client connected");
-            std::this_thread::sleep_for(1ms);
-        }
-        peer->socket_.non_blocking(true);
-        return peer;
-    }
-
-  private:
-    asio::io_context io_;
-    tcp::acceptor acceptor_{io_};
-};
 
 std::size_t count(const std::string& text, const std::string& what) {
     std::size_t n = 0;
@@ -314,7 +77,7 @@ TEST_CASE("the server sends the paper's bytes, one packet per acknowledgement, t
         CHECK(peer->readPacket() == packet);
         // Stop and wait: nothing more until the acknowledgement.
         CHECK(peer->readFor(30ms).empty());
-        peer->send("{1}");
+        REQUIRE(peer->send("{1}"));
     }
     CHECK(peer->readPacket() == "{-2}");
     CHECK(peer->waitForClose());
@@ -338,10 +101,10 @@ TEST_CASE("--window K lets K packets go unacknowledged") {
     for (int i = 0; i < 3; ++i) got += peer->readPacket();
     CHECK(got == source.frames[0].packet + source.frames[1].packet + source.frames[2].packet);
     CHECK(peer->readFor(50ms).empty());
-    peer->send("{1}");
+    REQUIRE(peer->send("{1}"));
     CHECK(peer->readPacket() == source.frames[3].packet);
     CHECK(peer->readFor(30ms).empty());
-    peer->send("{1}{1}");
+    REQUIRE(peer->send("{1}{1}"));
     CHECK(peer->readPacket() == source.frames[4].packet);
     CHECK(peer->readPacket() == source.frames[5].packet);
     CHECK(peer->readFor(30ms).empty());
@@ -360,24 +123,24 @@ TEST_CASE("pause holds a client's stream until resume; stop ends that client onl
     CHECK(first->readPacket() == source.frames[0].packet);
     CHECK(second->readPacket() == source.frames[0].packet);
 
-    first->send("{-1}{1}");  // as the player does when its Receiver fills up
+    REQUIRE(first->send("{-1}{1}"));  // as the player does when its Receiver fills up
     CHECK(first->readFor(60ms).empty());
     CHECK(log.waitFor("paused after 1 of 10 packets"));
     CHECK(
         eventually([&] { return clientStatus(*server, 1)->state == stream::ClientState::Paused; }));
-    second->send("{1}");  // the other client is not held up
+    REQUIRE(second->send("{1}"));  // the other client is not held up
     CHECK(second->readPacket() == source.frames[1].packet);
 
-    first->send(" {-3} ");
+    REQUIRE(first->send(" {-3} "));
     CHECK(first->readPacket() == source.frames[1].packet);
     CHECK(log.waitFor("resumed after 1 of 10 packets"));
 
-    first->send("{-4}");
+    REQUIRE(first->send("{-4}"));
     CHECK(first->waitForClose());
     CHECK(log.waitFor("stopped by the client after 2 of 10 packets"));
     CHECK(eventually(
         [&] { return clientStatus(*server, 1)->state == stream::ClientState::Stopped; }));
-    second->send("{1}");
+    REQUIRE(second->send("{1}"));
     CHECK(second->readPacket() == source.frames[2].packet);
 }
 
@@ -387,15 +150,15 @@ TEST_CASE("bad input from a client is logged and ignored; the stream goes on") {
     auto server = startServer(source, log);
     auto peer = RawPeer::connect(server->port());
     CHECK(peer->readPacket() == source.frames[0].packet);
-    peer->send("hello\n{7}{-2}{1,2}{1");
-    peer->send("{1}");
+    REQUIRE(peer->send("hello\n{7}{-2}{1,2}{1"));
+    REQUIRE(peer->send("{1}"));
     CHECK(peer->readPacket() == source.frames[1].packet);
     CHECK(log.contains("stray bytes outside any packet: 'hello'"));
     CHECK(log.contains("control code '7' is not one a client sends"));
     CHECK(log.contains("the server's, not a client's"));
     CHECK(log.contains("'{1,2}' is not a control code"));
     CHECK(log.contains("was never closed"));
-    peer->send("{1}{1}");
+    REQUIRE(peer->send("{1}{1}"));
     CHECK(peer->readPacket() == source.frames[2].packet);
     CHECK(log.contains("acknowledgement with no packet outstanding"));
     CHECK(clientStatus(*server, 1)->errors == 6);
@@ -410,7 +173,7 @@ TEST_CASE("--loop starts the source again instead of ending the transmission") {
     auto peer = RawPeer::connect(server->port());
     for (int i = 0; i < 7; ++i) {
         CHECK(peer->readPacket() == source.frames[static_cast<std::size_t>(i % 3)].packet);
-        peer->send("{1}");
+        REQUIRE(peer->send("{1}"));
     }
     CHECK(clientStatus(*server, 1)->passes == 2);
     CHECK_FALSE(log.contains("end of transmission"));
@@ -421,7 +184,7 @@ TEST_CASE("end to end: every packet is played once, in order, then the transmiss
     const stream::StreamSource source = numberedScript(40);
     auto server = startServer(source, log);
     ManualClock clock;
-    stream::PlayerSettings settings = settingsFor(server->port(), 10);
+    stream::PlayerSettings settings = playerSettings(server->port(), 10);
     Player player(settings, testResources(), clock);
     player.start();
     const std::vector<std::string> reached = playToEnd(player, clock, 10ms);
@@ -476,7 +239,7 @@ TEST_CASE("the controller interpolates linearly between key frames at Player Spe
     ServerLog log;
     auto server = startServer(stream::parseScript("1\n5\n", "two.txt", nullptr), log);
     ManualClock clock;
-    Player player(settingsFor(server->port(), 100), testResources(), clock);
+    Player player(playerSettings(server->port(), 100), testResources(), clock);
     player.start();
     REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) {
         return s.connection == ConnectionState::Ended && s.receiver_fill == 1 &&
@@ -527,7 +290,7 @@ TEST_CASE("the AU Mixer and the AU Blender shape the key frames") {
     auto server = startServer(stream::parseScript("1+2\n", "mix.txt", nullptr), log);
     auto endFrame = [&](facs::MixerKind mixer, bool rules) {
         ManualClock clock;
-        stream::PlayerSettings settings = settingsFor(server->port(), 5);
+        stream::PlayerSettings settings = playerSettings(server->port(), 5);
         settings.mixer = mixer;
         settings.use_rules = rules;
         stream::PlayerResources resources = testResources();
@@ -557,7 +320,7 @@ TEST_CASE("the reader pauses the server when the Receiver is full and resumes at
     const stream::StreamSource source = numberedScript(30);
     auto server = startServer(source, log);
     ManualClock clock;
-    stream::PlayerSettings settings = settingsFor(server->port(), 5);
+    stream::PlayerSettings settings = playerSettings(server->port(), 5);
     settings.buffer_size = 6;
     settings.player_buffer_size = 3;
     settings.threshold_percent = 50;
@@ -620,7 +383,7 @@ TEST_CASE("stop mid-stream: {-4} ends the session, the buffers are dropped, the 
     const stream::StreamSource source = numberedScript(50);
     auto server = startServer(source, log);
     ManualClock clock;
-    stream::PlayerSettings settings = settingsFor(server->port(), 100);
+    stream::PlayerSettings settings = playerSettings(server->port(), 100);
     settings.buffer_size = 10;
     settings.player_buffer_size = 5;
     Player player(settings, testResources(), clock);
@@ -655,7 +418,7 @@ TEST_CASE("the server dies mid-stream: the player plays what it has and reports 
     settings.rate_hz = 200.0;  // slow enough to be killed half-way
     auto server = startServer(source, log, settings);
     ManualClock clock;
-    Player player(settingsFor(server->port(), 1), testResources(), clock);
+    Player player(playerSettings(server->port(), 1), testResources(), clock);
     player.start();
     REQUIRE(waitUntil(player,
                       [](const PlayerSnapshot& s) { return s.counters.packets_received >= 10; }));
@@ -684,7 +447,7 @@ TEST_CASE("a slow client and a dead one never hold up a fast one") {
 
     auto dead = RawPeer::connect(server->port());  // connects, never reads, never acknowledges
     ManualClock slow_clock;
-    stream::PlayerSettings slow_settings = settingsFor(server->port(), 1000);
+    stream::PlayerSettings slow_settings = playerSettings(server->port(), 1000);
     slow_settings.buffer_size = 4;
     slow_settings.player_buffer_size = 2;
     Player slow(slow_settings, testResources(), slow_clock);  // never updated: never drains
@@ -692,7 +455,7 @@ TEST_CASE("a slow client and a dead one never hold up a fast one") {
     REQUIRE(waitUntil(slow, [](const PlayerSnapshot& s) { return s.paused_by_flow_control; }));
 
     ManualClock fast_clock;
-    Player fast(settingsFor(server->port(), 1), testResources(), fast_clock);
+    Player fast(playerSettings(server->port(), 1), testResources(), fast_clock);
     fast.start();
     CHECK(playToEnd(fast, fast_clock, 1ms) == packetsOf(source));
     CHECK(fast.snapshot().connection == ConnectionState::Ended);
@@ -720,7 +483,7 @@ TEST_CASE("several clients at once each get the whole stream in order") {
     std::vector<std::unique_ptr<Player>> players;
     for (int i = 0; i < kClients; ++i) {
         clocks.push_back(std::make_unique<ManualClock>());
-        stream::PlayerSettings settings = settingsFor(server->port(), 2 + i);
+        stream::PlayerSettings settings = playerSettings(server->port(), 2 + i);
         settings.buffer_size = 8 + i;
         settings.player_buffer_size = 3;
         players.push_back(std::make_unique<Player>(settings, testResources(), *clocks.back()));
@@ -754,15 +517,15 @@ TEST_CASE("several clients at once each get the whole stream in order") {
 TEST_CASE("the player skips garbage, oversized and bad packets, acknowledging each packet") {
     RawListener listener;
     ManualClock clock;
-    Player player(settingsFor(listener.port(), 1), testResources(), clock);
+    Player player(playerSettings(listener.port(), 1), testResources(), clock);
     player.start();
     auto server = listener.accept();
-    server->send("{12}");
+    REQUIRE(server->send("{12}"));
     CHECK(server->readPacket() == "{1}");
     std::string oversized = "{";
     for (int i = 0; i < 600; ++i) oversized += "5,";
     oversized += "5}";
-    server->send("junk{1,99}" + oversized + "{1,2{5}{}{-7}{-2}");
+    REQUIRE(server->send("junk{1,99}" + oversized + "{1,2{5}{}{-7}{-2}"));
     std::string acks;
     const auto deadline = SteadyClock::now() + kTimeout;
     while (count(acks, "{1}") < 5 && SteadyClock::now() < deadline) acks += server->readFor(5ms);
@@ -799,7 +562,7 @@ TEST_CASE("a refused connection fails at once with a message naming the address"
         port = closed.port();
     }
     ManualClock clock;
-    Player player(settingsFor(port), testResources(), clock);
+    Player player(playerSettings(port), testResources(), clock);
     player.start();
     REQUIRE(waitUntil(
         player, [](const PlayerSnapshot& s) { return s.connection == ConnectionState::Failed; }));
@@ -874,7 +637,7 @@ TEST_CASE("an OpenFace source is paced by its timestamps, or by --rate") {
         for (int i = 0; i < 4; ++i) {
             packets.push_back(peer->readPacket());
             last = SteadyClock::now();
-            peer->send("{1}");
+            REQUIRE(peer->send("{1}"));
         }
         CHECK(packets == std::vector<std::string>{"{12}", "{12D}", "{}", "{12B}"});
         CHECK(peer->readPacket() == "{-2}");
@@ -899,7 +662,7 @@ TEST_CASE("the real OpenFace clip streams end to end") {
     settings.rate_hz = 5000.0;  // the clip's own 25 fps would take 20 s
     auto server = startServer(source, log, settings);
     ManualClock clock;
-    Player player(settingsFor(server->port(), 1), testResources(), clock);
+    Player player(playerSettings(server->port(), 1), testResources(), clock);
     player.start();
     CHECK(playToEnd(player, clock, 1ms) == packetsOf(source));
     const PlayerSnapshot snapshot = player.snapshot();

@@ -1,14 +1,13 @@
 // The AU Library panel in a headless ImGui context: a user sets the sliders, records them as an
 // AU with the panel's button, and saves the library with the Save button.
 
+#include <doctest/doctest.h>
+#include <unistd.h>
+
 #include <cstdint>
 #include <cstring>
-
-#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-
-#include <doctest/doctest.h>
 
 #include "face/face_model.hpp"
 #include "ui/imgui_harness.hpp"
@@ -20,7 +19,8 @@ using namespace facsimile;
 namespace {
 
 const face::FaceModel& shippedFace() {
-    static const face::FaceModel model = face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
+    static const face::FaceModel model =
+        face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
     return model;
 }
 
@@ -44,7 +44,8 @@ TEST_CASE("record an AU from the sliders and save the library from the panel") {
     ui::SuiteState state(shippedFace(), facs::ShippedData::load());
     state.library_path = dir.path / "my_library.json";
     const auto& rig = shippedFace().rig;
-    state.setActivation(*rig.channelIndex("Left_Zygomatic_Major"), 1.1f);  // the lock sets the right one too
+    state.setActivation(*rig.channelIndex("Left_Zygomatic_Major"),
+                        1.1f);  // the lock sets the right one too
     ui::AuLibraryPanel panel;
     std::strcpy(panel.record_key, "12");
     auto body = [&] { panel.draw(state); };
@@ -117,4 +118,33 @@ TEST_CASE("a failed save leaves the old file and says why") {
     std::ifstream in(target);
     std::string after(std::istreambuf_iterator<char>(in), {});
     CHECK(before == after);
+}
+
+TEST_CASE("a save that fails says why, keeps the old file and leaves the library unsaved") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    const std::filesystem::path folder = std::filesystem::temp_directory_path() /
+                                         ("facsimile-ui-save-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(folder);
+    const std::filesystem::path target = folder / "au_library.json";
+    { std::ofstream(target) << "old library"; }
+    state.setActivation(*shippedFace().rig.channelIndex("Jaw"), 0.5f);
+    REQUIRE(state.recordFromSliders(facs::AuKey(26)));
+    REQUIRE(state.library_dirty);
+
+    // A directory where the file should go: the rename cannot replace it, for root too.
+    const std::filesystem::path blocked = folder / "blocked.json";
+    std::filesystem::create_directory(blocked);
+    CHECK_FALSE(state.saveLibrary(blocked));
+    CHECK(state.status_is_error);
+    CHECK(state.status.find("cannot save " + blocked.string()) == 0);
+    CHECK(state.library_dirty);  // so Ctrl+Q still asks before quitting
+    CHECK(std::filesystem::is_directory(blocked));
+    std::ifstream old(target);
+    std::string contents((std::istreambuf_iterator<char>(old)), std::istreambuf_iterator<char>());
+    CHECK(contents == "old library");
+    std::size_t leftovers = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(folder))
+        leftovers += entry.path().filename().string().find(".tmp-") != std::string::npos;
+    CHECK(leftovers == 0);
+    std::filesystem::remove_all(folder);
 }
