@@ -11,6 +11,7 @@ CMAKE_FLAGS ?=
 all: build
 
 deps:
+	@echo "deps: start at $$(date +%T)"
 	@./third_party/install_deps.sh
 
 $(BUILD_DIR)/CMakeCache.txt:
@@ -19,6 +20,7 @@ $(BUILD_DIR)/CMakeCache.txt:
 configure: deps $(BUILD_DIR)/CMakeCache.txt
 
 build: configure
+	@echo "build: starts at $$(date +%T)"
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
 run: build
@@ -30,10 +32,16 @@ run: build
 	fi
 	$(BUILD_DIR)/app/facsimile
 
+# Each stage prints the time it starts, so a CI log shows where the time goes
+# (docs/reliability.md).
 test: build
+	@echo "test: normal tests start at $$(date +%T)"
 	cd $(BUILD_DIR) && xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS)
+	@echo "test: ASan+UBSan stage starts at $$(date +%T)"
 	$(MAKE) test-asan
+	@echo "test: TSan stage starts at $$(date +%T)"
 	$(MAKE) test-tsan
+	@echo "test: every stage passed at $$(date +%T)"
 
 # Every test once more under AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer, in a
 # build of its own (docs/reliability.md). Any report fails the test; leak suppressions, each with
