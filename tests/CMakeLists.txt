@@ -190,10 +190,16 @@ add_test(NAME "app: play --reconnect plays on after the server restarts"
 # The libFuzzer harnesses, replayed over their seed corpora and past findings (tests/fuzz).
 add_subdirectory(fuzz)
 
-# Everything that draws with OpenGL (see FACSIMILE_GL_TEST_TARGETS above).
+# Everything that draws with OpenGL (see FACSIMILE_GL_TEST_TARGETS above). Under the
+# sanitizers, a test that passes by its output alone (PASS_REGULAR_EXPRESSION ignores the exit
+# status) still fails on a sanitizer report.
 get_property(all_tests DIRECTORY PROPERTY TESTS)
 foreach(test_name ${all_tests})
   if(test_name MATCHES "^app: (render|the suite|bench)" OR test_name MATCHES "^bench: rendering")
     set_property(TEST "${test_name}" APPEND PROPERTY LABELS gl)
+  endif()
+  if(FACSIMILE_SANITIZE)
+    set_property(TEST "${test_name}" PROPERTY FAIL_REGULAR_EXPRESSION
+                 "ERROR: AddressSanitizer|ERROR: LeakSanitizer|WARNING: ThreadSanitizer|runtime error: ")
   endif()
 endforeach()

@@ -95,6 +95,21 @@ std::string settingsToJson(const Settings& s) {
     j["render"] = {{"wireframe", s.wireframe}, {"muscle_overlay", s.muscle_overlay}, {"heat_map", s.heat_map}};
     j["symmetry_lock"] = s.symmetry_lock;
     j["recent_files"] = s.recent_files;
+    const NetworkPreferences& n = s.network;
+    j["network"] = {{"host", n.host},
+                    {"port", n.port},
+                    {"buffer_size", n.buffer_size},
+                    {"player_buffer_size", n.player_buffer_size},
+                    {"speed_ms", n.speed_ms},
+                    {"threshold_percent", n.threshold_percent},
+                    {"use_rules", n.use_rules},
+                    {"mixer", n.mixer},
+                    {"demo_server", n.demo_server},
+                    {"demo_loop", n.demo_loop},
+                    {"demo_source", n.demo_source},
+                    {"stream_mode", n.stream_mode},
+                    {"tolerance", n.tolerance},
+                    {"silence_timeout_seconds", n.silence_timeout_seconds}};
     return j.dump(2) + "\n";
 }
 
@@ -157,6 +172,32 @@ Settings settingsFromJson(const std::string& text) {
     readIf(j, "symmetry_lock", s.symmetry_lock, "");
     readIf(j, "recent_files", s.recent_files, "");
     if (s.recent_files.size() > Settings::kMaxRecent) s.recent_files.resize(Settings::kMaxRecent);
+    if (const json* network = objectIf(j, "network")) {
+        NetworkPreferences& n = s.network;
+        const std::string path = "network.";
+        readIf(*network, "host", n.host, path);
+        // Out-of-range numbers are clamped to what the Network panel accepts.
+        readNumberIf(*network, "port", n.port, 1, 65535, path);
+        readNumberIf(*network, "buffer_size", n.buffer_size, 1, 10000, path);
+        readNumberIf(*network, "player_buffer_size", n.player_buffer_size, 1, n.buffer_size, path);
+        readNumberIf(*network, "speed_ms", n.speed_ms, 1, 1000, path);
+        readNumberIf(*network, "threshold_percent", n.threshold_percent, 1, 100, path);
+        readIf(*network, "use_rules", n.use_rules, path);
+        readIf(*network, "mixer", n.mixer, path);
+        if (n.mixer != "average" && n.mixer != "maximum")
+            throw std::runtime_error("network.mixer: '" + n.mixer +
+                                     "' is not one of average, maximum");
+        readIf(*network, "demo_server", n.demo_server, path);
+        readIf(*network, "demo_loop", n.demo_loop, path);
+        readIf(*network, "demo_source", n.demo_source, path);
+        readIf(*network, "stream_mode", n.stream_mode, path);
+        if (n.stream_mode != "full" && n.stream_mode != "changes" && n.stream_mode != "keyframes")
+            throw std::runtime_error("network.stream_mode: '" + n.stream_mode +
+                                     "' is not one of full, changes, keyframes");
+        readNumberIf(*network, "tolerance", n.tolerance, 0.001, 1.0, path);
+        readNumberIf(*network, "silence_timeout_seconds", n.silence_timeout_seconds, 0.0, 3600.0,
+                     path);
+    }
     return s;
 }
 

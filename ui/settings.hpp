@@ -1,6 +1,7 @@
 #pragma once
 // The suite's preferences: layout, panel placement and visibility, window size, render options,
-// UI scale and recent files. Stored as JSON in the user's configuration folder
+// UI scale, recent files and the Network panel's fields. Stored as JSON in the user's configuration
+// folder
 // ($XDG_CONFIG_HOME/facsimile/settings.json, else ~/.config/facsimile/settings.json), never in
 // the working directory. A corrupt file is reported and replaced by the defaults, not fatal.
 
@@ -20,6 +21,26 @@ struct PanelPlacement {
     friend bool operator==(const PanelPlacement&, const PanelPlacement&) = default;
 };
 
+/// The Network panel's fields as the user left them (Figure 4, the stream mode, the demo server).
+/// Plain values: the ui layer turns them into stream settings (StreamSession::applyPreferences).
+struct NetworkPreferences {
+    std::string host = "127.0.0.1";
+    int port = 9999;
+    int buffer_size = 100;
+    int player_buffer_size = 30;
+    int speed_ms = 250;
+    int threshold_percent = 40;
+    bool use_rules = true;
+    std::string mixer = "average";  ///< average or maximum
+    bool demo_server = true;
+    bool demo_loop = true;
+    std::string demo_source;           ///< empty: the six basic expressions
+    std::string stream_mode = "full";  ///< full, changes or keyframes
+    double tolerance = 0.1;
+    double silence_timeout_seconds = 10.0;
+    friend bool operator==(const NetworkPreferences&, const NetworkPreferences&) = default;
+};
+
 struct Settings {
     LayoutState layout;
     std::map<std::string, PanelPlacement> panels;  ///< by panel title; missing = panel default
@@ -31,6 +52,7 @@ struct Settings {
     bool heat_map = false;
     bool symmetry_lock = true;
     std::vector<std::string> recent_files;  ///< most recent first, at most kMaxRecent
+    NetworkPreferences network;
 
     static constexpr std::size_t kMaxRecent = 8;
     void addRecent(const std::string& path);

@@ -42,6 +42,8 @@ bool StreamSession::start(SuiteState& state) {
         settings.extensions.clear();
         if (encoding.mode != stream::StreamMode::Full) settings.extensions.push_back(encoding.mode);
         if (use_demo_server) {
+            remote_host_ = settings.host;
+            remote_port_ = settings.port;
             stream::StreamSource source =
                 demo_source.empty() ? stream::basicExpressionsSource(state.data.expressions)
                                     : stream::loadSource(demo_source, &state.data.expressions);
@@ -70,8 +72,49 @@ bool StreamSession::start(SuiteState& state) {
         state.setStatus(startFailure("start", e), true);
     }
     player_.reset();
+    if (demo_) {
+        settings.host = remote_host_;
+        settings.port = remote_port_;
+    }
     demo_.reset();
     return false;
+}
+
+void StreamSession::applyPreferences(const NetworkPreferences& p) {
+    settings.host = p.host;
+    settings.port = p.port;
+    settings.buffer_size = p.buffer_size;
+    settings.player_buffer_size = p.player_buffer_size;
+    settings.speed_ms = p.speed_ms;
+    settings.threshold_percent = p.threshold_percent;
+    settings.use_rules = p.use_rules;
+    settings.mixer = p.mixer == "maximum" ? facs::MixerKind::Maximum : facs::MixerKind::Average;
+    settings.silence_timeout_seconds = p.silence_timeout_seconds;
+    use_demo_server = p.demo_server;
+    demo_loop = p.demo_loop;
+    demo_source = p.demo_source;
+    if (auto mode = stream::parseStreamMode(p.stream_mode)) encoding.mode = *mode;
+    encoding.tolerance = p.tolerance;
+}
+
+NetworkPreferences StreamSession::preferences() const {
+    NetworkPreferences p;
+    // While the demo server runs, the fields hold its address; keep the one the user typed.
+    p.host = demo_ ? remote_host_ : settings.host;
+    p.port = demo_ ? remote_port_ : settings.port;
+    p.buffer_size = settings.buffer_size;
+    p.player_buffer_size = settings.player_buffer_size;
+    p.speed_ms = settings.speed_ms;
+    p.threshold_percent = settings.threshold_percent;
+    p.use_rules = settings.use_rules;
+    p.mixer = settings.mixer == facs::MixerKind::Maximum ? "maximum" : "average";
+    p.demo_server = use_demo_server;
+    p.demo_loop = demo_loop;
+    p.demo_source = demo_source;
+    p.stream_mode = std::string(stream::streamModeName(encoding.mode));
+    p.tolerance = encoding.tolerance;
+    p.silence_timeout_seconds = settings.silence_timeout_seconds;
+    return p;
 }
 
 bool StreamSession::canReconnect() const {
@@ -101,7 +144,11 @@ void StreamSession::stop() {
         snapshot_ = player_->snapshot();
     }
     player_.reset();
-    if (demo_) demo_->stop();
+    if (demo_) {
+        demo_->stop();
+        settings.host = remote_host_;
+        settings.port = remote_port_;
+    }
     demo_.reset();
     clock_.setPaused(false);
 }

@@ -13,6 +13,7 @@
 #include "stream/encoding.hpp"
 #include "stream/player.hpp"
 #include "stream/server.hpp"
+#include "ui/settings.hpp"
 
 namespace facsimile::ui {
 
@@ -44,6 +45,10 @@ class StreamSession {
     /// are the demo server's encoder settings.
     stream::EncoderSettings encoding;
 
+    /// The panel's fields from the user's settings, and back. Unknown names keep the defaults.
+    void applyPreferences(const NetworkPreferences& preferences);
+    NetworkPreferences preferences() const;
+
     /// Starts the demo server when asked, then the player. Problems (bad settings, a port in
     /// use) are reported in the status bar and returned as false.
     bool start(SuiteState& state);
@@ -73,6 +78,9 @@ class StreamSession {
     std::unique_ptr<stream::Server> demo_;
     std::unique_ptr<stream::Player> player_;
     stream::PlayerSnapshot snapshot_;
+    /// The remote address the fields held before the demo server took them over.
+    std::string remote_host_ = "127.0.0.1";
+    int remote_port_ = stream::kDefaultPort;
 };
 
 }  // namespace facsimile::ui

@@ -161,7 +161,8 @@ int runSuite(const SuiteOptions& options) {
             state.library_path = facs::defaultLibraryPath();
             state.setStatus("No AU library yet: record AUs from the sliders and save");
         }
-        stream.demo_source = options.stream_source;
+        stream.applyPreferences(loaded.settings.network);
+        if (!options.stream_source.empty()) stream.demo_source = options.stream_source;
         if (auto mode = stream::parseStreamMode(options.stream_mode)) stream.encoding.mode = *mode;
         if (!options.connect.empty()) {
             const stream::HostPort address = stream::parseHostPort(options.connect);
@@ -169,6 +170,7 @@ int runSuite(const SuiteOptions& options) {
             stream.settings.host = address.host;
             stream.settings.port = address.port;
         }
+        if (options.stream) stream.use_demo_server = true;
         if (options.stream || !options.connect.empty()) stream.start(state);
         if (!options.expression.empty()) {
             try {
@@ -209,6 +211,7 @@ int runSuite(const SuiteOptions& options) {
         }
         stream.stop();
         Settings settings = shell.captureSettings();
+        settings.network = stream.preferences();
         glfwGetWindowSize(window, &settings.window_width, &settings.window_height);
         try {
             saveSettings(settings_file, settings);

@@ -12,8 +12,8 @@ struct SuiteOptions {
     std::string expression;      ///< compose this expression (name or AUs) on start
     bool stream = false;         ///< press START on the Network panel at once (demo server)
     std::string stream_source;   ///< the demo server's source file; empty: six basic expressions
-    std::string stream_mode = "full";  ///< the stream mode the player offers: full, changes, ...
-    std::string connect;               ///< "[HOST:]PORT": START on a remote server at once
+    std::string stream_mode;     ///< the stream mode the player offers; empty: the saved one
+    std::string connect;         ///< "[HOST:]PORT": START on a remote server at once
 };
 
 /// Returns the process exit code: 0 on a normal close, 1 when no window can be opened (the

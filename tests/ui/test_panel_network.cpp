@@ -136,3 +136,26 @@ TEST_CASE("a demo source that cannot be served is reported, and nothing starts")
     CHECK(state.status_is_error);
     CHECK(state.status.find("no-such-clip.csv") != std::string::npos);
 }
+
+TEST_CASE("the session keeps the remote address the user typed while the demo server runs") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    ui::StreamSession session;
+    ui::NetworkPreferences saved;
+    saved.host = "10.0.0.2";
+    saved.port = 4242;
+    saved.stream_mode = "keyframes";
+    saved.tolerance = 0.2;
+    saved.speed_ms = 20;
+    session.applyPreferences(saved);
+    CHECK(session.encoding.mode == stream::StreamMode::Keyframes);
+    CHECK(session.preferences() == saved);
+
+    REQUIRE(session.start(state));  // the demo server (the default) takes over the address
+    CHECK(session.settings.port != 4242);
+    CHECK(session.preferences().port == 4242);
+    CHECK(session.preferences().host == "10.0.0.2");
+    session.stop();
+    CHECK(session.settings.host == "10.0.0.2");
+    CHECK(session.settings.port == 4242);
+    CHECK(session.preferences() == saved);
+}

@@ -1,10 +1,10 @@
 // Settings round-trip through JSON; a corrupt file is reported and replaced by the defaults.
 
+#include <doctest/doctest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-
-#include <doctest/doctest.h>
 
 #include "ui/settings.hpp"
 
@@ -26,6 +26,47 @@ TEST_CASE("settings survive a round trip") {
     Settings back = settingsFromJson(settingsToJson(s));
     CHECK(back == s);
     CHECK(back.recent_files == std::vector<std::string>{"/a/library.json", "/b/library.json"});
+}
+
+TEST_CASE("the Network panel's fields survive a round trip, and bad ones are named") {
+    Settings s;
+    s.network.host = "10.0.0.2";
+    s.network.port = 4242;
+    s.network.buffer_size = 50;
+    s.network.player_buffer_size = 10;
+    s.network.speed_ms = 40;
+    s.network.threshold_percent = 60;
+    s.network.use_rules = false;
+    s.network.mixer = "maximum";
+    s.network.demo_server = false;
+    s.network.demo_loop = false;
+    s.network.demo_source = "clip.csv";
+    s.network.stream_mode = "keyframes";
+    s.network.tolerance = 0.05;
+    s.network.silence_timeout_seconds = 2.5;
+    CHECK(settingsFromJson(settingsToJson(s)) == s);
+
+    const std::string head = R"({"format": "facsimile.settings", "version": 1, "network": )";
+    auto problem = [&](const std::string& network) {
+        try {
+            settingsFromJson(head + network + "}");
+        } catch (const std::runtime_error& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    CHECK(problem(R"({"mixer": "median"})") ==
+          "network.mixer: 'median' is not one of average, maximum");
+    CHECK(problem(R"({"stream_mode": "zip"})") ==
+          "network.stream_mode: 'zip' is not one of full, changes, keyframes");
+    CHECK(problem(R"({"port": "x"})") == "network.port: must be a number");
+    CHECK(problem(R"({"host": 5})") == "network.host: has the wrong type");
+    // Numbers beyond what the panel accepts are clamped to it, the Playout within the Receiver.
+    const Settings clamped = settingsFromJson(
+        head + R"({"port": 1e9, "buffer_size": 20, "player_buffer_size": 90, "speed_ms": 0}})");
+    CHECK(clamped.network.port == 65535);
+    CHECK(clamped.network.player_buffer_size == 20);
+    CHECK(clamped.network.speed_ms == 1);
 }
 
 TEST_CASE("recent files keep the newest eight") {
