@@ -116,9 +116,10 @@ void NetworkPanel::drawSettings(SuiteState& state) {
         std::string details =
             "session " + std::to_string(snap.session) + "  mode " +
             (snap.stream_mode.empty() ? std::string("full (the paper's)") : snap.stream_mode);
-        char heard[64];
+        char heard[96];
         if (snap.connection == stream::ConnectionState::Streaming) {
-            std::snprintf(heard, sizeof heard, "  last heard %.1f s ago", snap.seconds_since_heard);
+            std::snprintf(heard, sizeof heard, "  last heard %.1f s ago  in %.0f bit/s (last 5 s)",
+                          snap.seconds_since_heard, session_.receivedBitsPerSecond());
             details += heard;
         }
         ImGui::TextDisabled("%s", details.c_str());

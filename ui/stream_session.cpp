@@ -1,5 +1,7 @@
 #include "ui/stream_session.hpp"
 
+#include <chrono>
+
 #include "stream/source.hpp"
 #include "ui/suite_state.hpp"
 
@@ -38,6 +40,7 @@ std::string startFailure(const char* what, const std::exception& error) {
 
 bool StreamSession::start(SuiteState& state) {
     stop();
+    received_rate_.clear();
     try {
         settings.extensions.clear();
         if (encoding.mode != stream::StreamMode::Full) settings.extensions.push_back(encoding.mode);
@@ -153,6 +156,19 @@ void StreamSession::stop() {
     clock_.setPaused(false);
 }
 
+void RateWindow::add(double seconds, std::uint64_t total_bytes) {
+    if (!samples_.empty() && total_bytes < samples_.back().second) samples_.clear();
+    samples_.emplace_back(seconds, total_bytes);
+    while (samples_.size() > 2 && samples_[1].first <= seconds - window_) samples_.pop_front();
+}
+
+double RateWindow::bitsPerSecond() const {
+    if (samples_.size() < 2) return 0.0;
+    const double elapsed = samples_.back().first - samples_.front().first;
+    if (!(elapsed > 0.0)) return 0.0;
+    return static_cast<double>(samples_.back().second - samples_.front().second) * 8.0 / elapsed;
+}
+
 void StreamSession::togglePause() {
     clock_.setPaused(!clock_.paused());
 }
@@ -162,6 +178,9 @@ void StreamSession::update(SuiteState& state) {
     const stream::PlaybackFrame& frame = player_->update();
     auto previous = snapshot_.connection;
     snapshot_ = player_->snapshot();
+    received_rate_.add(
+        std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(),
+        snapshot_.counters.bytes_received);
     if (snapshot_.connection != previous) {
         bool failed = snapshot_.connection == stream::ConnectionState::Failed;
         std::string message = failed ? "Connection failed: " + snapshot_.last_error : summary();

@@ -4,9 +4,12 @@
 // the user can pause (Space) without stopping the network: the reader keeps receiving and flow
 // control does the rest. Main thread only; the player's own reader thread never reaches here.
 
+#include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "stream/clock.hpp"
@@ -30,6 +33,23 @@ class PausableClock final : public stream::Clock {
     bool paused_ = false;
     time_point paused_at_{};
     duration paused_total_{0};
+};
+
+/// The rate of a growing byte count over a sliding window of the last `window` seconds.
+class RateWindow {
+  public:
+    explicit RateWindow(double window_seconds = 5.0) : window_(window_seconds) {}
+    /// `total_bytes` so far at steady time `seconds` (non-decreasing). A smaller total than the
+    /// last one (a new session) starts again.
+    void add(double seconds, std::uint64_t total_bytes);
+    /// Bits per second between the oldest and the newest sample in the window; 0 with fewer than
+    /// two samples or no time between them.
+    double bitsPerSecond() const;
+    void clear() { samples_.clear(); }
+
+  private:
+    double window_;
+    std::deque<std::pair<double, std::uint64_t>> samples_;
 };
 
 class StreamSession {
@@ -67,6 +87,8 @@ class StreamSession {
     /// Advances playback and, while a session runs, puts the player's face on the sliders.
     void update(SuiteState& state);
     const stream::PlayerSnapshot& snapshot() const { return snapshot_; }
+    /// What the connection has carried from the server over the last 5 s, headers not counted.
+    double receivedBitsPerSecond() const { return received_rate_.bitsPerSecond(); }
     /// The snapshot's connection state in words, for the status bar.
     std::string summary() const;
     std::string demoAddress() const;
@@ -78,6 +100,7 @@ class StreamSession {
     std::unique_ptr<stream::Server> demo_;
     std::unique_ptr<stream::Player> player_;
     stream::PlayerSnapshot snapshot_;
+    RateWindow received_rate_;
     /// The remote address the fields held before the demo server took them over.
     std::string remote_host_ = "127.0.0.1";
     int remote_port_ = stream::kDefaultPort;

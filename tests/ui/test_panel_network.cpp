@@ -159,3 +159,21 @@ TEST_CASE("the session keeps the remote address the user typed while the demo se
     CHECK(session.settings.port == 4242);
     CHECK(session.preferences() == saved);
 }
+
+TEST_CASE("the received bit rate is measured over the last five seconds") {
+    ui::RateWindow rate(5.0);
+    CHECK(rate.bitsPerSecond() == 0.0);
+    rate.add(100.0, 0);
+    CHECK(rate.bitsPerSecond() == 0.0);  // one sample: no rate yet
+    for (int second = 1; second <= 10; ++second) rate.add(100.0 + second, 125u * second);
+    CHECK(rate.bitsPerSecond() == doctest::Approx(1000.0));  // 125 bytes a second
+    // A burst in the last second shows within the window, and ages out of it.
+    rate.add(111.0, 1250 + 1000);
+    CHECK(rate.bitsPerSecond() == doctest::Approx((2250.0 - 125.0 * 6) * 8 / 5));
+    for (int second = 12; second <= 17; ++second) rate.add(100.0 + second, 2250);
+    CHECK(rate.bitsPerSecond() == 0.0);
+    // A new session's counter starts again from 0.
+    rate.add(118.0, 0);
+    rate.add(119.0, 50);
+    CHECK(rate.bitsPerSecond() == doctest::Approx(400.0));
+}
