@@ -2,8 +2,11 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 
 #include "commands.hpp"
+#include "facs/notation.hpp"
+#include "facs/shipped_data.hpp"
 
 namespace facsimile::app {
 namespace {
@@ -20,13 +23,15 @@ std::string trim(const std::string& text) {
 ImageSize parseImageSize(const std::string& text) {
     auto x = text.find_first_of("xX");
     ImageSize size;
-    if (x == std::string::npos) throw CommandError("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 1024x768");
+    if (x == std::string::npos)
+        throw CommandError("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 1024x768");
     auto parse = [&](const std::string& part, int& out) {
         auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), out);
         if (error != std::errc() || end != part.data() + part.size()) {
             throw CommandError("--size '" + text + "': '" + part + "' is not a whole number");
         }
-        if (out < 16 || out > 8192) throw CommandError("--size '" + text + "': each side must be 16..8192 pixels");
+        if (out < 16 || out > 8192)
+            throw CommandError("--size '" + text + "': each side must be 16..8192 pixels");
     };
     parse(text.substr(0, x), size.width);
     parse(text.substr(x + 1), size.height);
@@ -38,7 +43,8 @@ std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& te
     std::size_t start = 0;
     while (start <= text.size()) {
         std::size_t comma = text.find(',', start);
-        std::string item = trim(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+        std::string item = trim(
+            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
         start = comma == std::string::npos ? text.size() + 1 : comma + 1;
         if (item.empty()) continue;
         auto equals = item.find('=');
@@ -48,7 +54,8 @@ std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& te
         std::string name = trim(item.substr(0, equals));
         std::string value_text = trim(item.substr(equals + 1));
         float value = 0;
-        auto [end, error] = std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
+        auto [end, error] =
+            std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
         if (name.empty() || error != std::errc() || end != value_text.data() + value_text.size() ||
             !std::isfinite(value)) {
             throw CommandError("--muscles: '" + item + "': '" + value_text + "' is not a number");
@@ -56,6 +63,31 @@ std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& te
         out.emplace_back(name, value);
     }
     return out;
+}
+
+stream::StreamMode parseStreamModeArgument(const std::string& text) {
+    const std::optional<stream::StreamMode> mode = stream::parseStreamMode(text);
+    if (!mode) throw CommandError("--mode '" + text + "': expected full, changes or keyframes");
+    return *mode;
+}
+
+int parseStepHundredths(double step) {
+    const double hundredths = step * 100.0;
+    if (!(std::abs(hundredths - std::round(hundredths)) < 1e-6))
+        throw CommandError("--step " + facs::formatNumber(static_cast<float>(step)) +
+                           " is not a whole number of hundredths (e.g. 0.02 or 0.05)");
+    return static_cast<int>(std::lround(hundredths));
+}
+
+std::optional<facs::ExpressionSet> loadExpressionNames(const std::string& explicit_path) {
+    const std::filesystem::path path = explicit_path.empty() ? facs::defaultExpressionsPath()
+                                                             : std::filesystem::path(explicit_path);
+    if (explicit_path.empty() && !std::filesystem::exists(path)) return std::nullopt;
+    try {
+        return facs::ExpressionSet::load(path);
+    } catch (const facs::FacsDataError& error) {
+        throw CommandError(error.what());
+    }
 }
 
 }  // namespace facsimile::app

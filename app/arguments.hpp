@@ -2,9 +2,13 @@
 // Parsing of command-line values shared by several subcommands. Each throws CommandError with
 // a message naming the value and what is wrong with it.
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "facs/expressions.hpp"
+#include "stream/extension.hpp"
 
 namespace facsimile::app {
 
@@ -18,5 +22,16 @@ ImageSize parseImageSize(const std::string& text);
 
 /// "Left_Zygomatic_Major=1.2, Jaw=0.4" -> name/value pairs (names are checked later by the rig).
 std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& text);
+
+/// --mode: "full", "changes" or "keyframes".
+stream::StreamMode parseStreamModeArgument(const std::string& text);
+
+/// --step in intensity units (0.02) -> whole hundredths (2); refuses what is not a whole number
+/// of hundredths. The range is checked with the encoder's other settings (stream::validate).
+int parseStepHundredths(double step);
+
+/// The named expressions scripts may use: `explicit_path` (--expressions FILE), else the shipped
+/// file if present (nullopt when it is not).
+std::optional<facs::ExpressionSet> loadExpressionNames(const std::string& explicit_path);
 
 }  // namespace facsimile::app

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "arguments.hpp"
 #include "commands.hpp"
 #include "face/data_paths.hpp"
 #include "facs/expressions.hpp"
@@ -59,18 +60,6 @@ std::vector<double> parseTolerances(const std::string& text) {
     }
     if (values.empty()) throw CommandError("--tolerance is empty");
     return values;
-}
-
-std::optional<facs::ExpressionSet> loadNames(const std::string& explicit_path) {
-    const std::filesystem::path path = explicit_path.empty()
-                                           ? face::dataDirectory() / "expressions.json"
-                                           : std::filesystem::path(explicit_path);
-    if (explicit_path.empty() && !std::filesystem::exists(path)) return std::nullopt;
-    try {
-        return facs::ExpressionSet::load(path);
-    } catch (const facs::FacsDataError& error) {
-        throw CommandError(error.what());
-    }
 }
 
 double round3(double value) {
@@ -160,20 +149,15 @@ void printTable(const std::string& origin, const stream::AuTrack& track,
 }
 
 void runEncode(const EncodeArguments& args) {
-    const std::optional<stream::StreamMode> mode = stream::parseStreamMode(args.mode);
-    if (!mode)
-        throw CommandError("--mode '" + args.mode + "': expected full, changes or keyframes");
+    const stream::StreamMode mode = parseStreamModeArgument(args.mode);
     if (!(args.overhead >= 0.0 && args.overhead <= 1000.0))
         throw CommandError("--overhead " + facs::formatNumber(static_cast<float>(args.overhead)) +
                            " is outside 0..1000 bytes per packet");
-    const double step_hundredths = args.step * 100.0;
-    if (!(std::abs(step_hundredths - std::round(step_hundredths)) < 1e-6))
-        throw CommandError("--step " + facs::formatNumber(static_cast<float>(args.step)) +
-                           " is not a whole number of hundredths (e.g. 0.02 or 0.05)");
+    const int step_hundredths = parseStepHundredths(args.step);
     std::vector<double> tolerances = parseTolerances(args.tolerances);
-    if (*mode != stream::StreamMode::Keyframes) tolerances.resize(1);
+    if (mode != stream::StreamMode::Keyframes) tolerances.resize(1);
 
-    const std::optional<facs::ExpressionSet> names = loadNames(args.expressions);
+    const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;
     stream::AuTrack track;
     try {
@@ -190,9 +174,9 @@ void runEncode(const EncodeArguments& args) {
     std::vector<stream::EncodingReport> reports;
     for (double tolerance : tolerances) {
         stream::EncoderSettings settings;
-        settings.mode = *mode;
+        settings.mode = mode;
         settings.tolerance = tolerance;
-        settings.step_hundredths = static_cast<int>(std::lround(step_hundredths));
+        settings.step_hundredths = step_hundredths;
         settings.max_interval = args.max_interval;
         if (const std::vector<std::string> problems = stream::validate(settings); !problems.empty())
             throw CommandError(problems.front());

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "arguments.hpp"
 #include "commands.hpp"
 #include "face/data_paths.hpp"
 #include "facs/expressions.hpp"
@@ -30,19 +31,6 @@ struct ServeArguments {
     std::string mode = "full";
     double step = 0.02;
 };
-
-/// The named expressions scripts may use: --expressions FILE, else the shipped file if present.
-std::optional<facs::ExpressionSet> loadNames(const std::string& explicit_path) {
-    const std::filesystem::path path = explicit_path.empty()
-                                           ? face::dataDirectory() / "expressions.json"
-                                           : std::filesystem::path(explicit_path);
-    if (explicit_path.empty() && !std::filesystem::exists(path)) return std::nullopt;
-    try {
-        return facs::ExpressionSet::load(path);
-    } catch (const facs::FacsDataError& error) {
-        throw CommandError(error.what());
-    }
-}
 
 std::string pacing(const stream::StreamSource& source, const stream::ServerSettings& settings) {
     std::string text;
@@ -70,16 +58,9 @@ std::string pacing(const stream::StreamSource& source, const stream::ServerSetti
 
 void runServe(ServeArguments& args) {
     if (args.rate_given) args.settings.rate_hz = args.rate_hz;
-    const std::optional<stream::StreamMode> mode = stream::parseStreamMode(args.mode);
-    if (!mode)
-        throw CommandError("--mode '" + args.mode + "': expected full, changes or keyframes");
-    args.settings.encoding.mode = *mode;
-    const double step_hundredths = args.step * 100.0;
-    if (!(std::abs(step_hundredths - std::round(step_hundredths)) < 1e-6))
-        throw CommandError("--step " + facs::formatNumber(static_cast<float>(args.step)) +
-                           " is not a whole number of hundredths (e.g. 0.02 or 0.05)");
-    args.settings.encoding.step_hundredths = static_cast<int>(std::lround(step_hundredths));
-    const std::optional<facs::ExpressionSet> names = loadNames(args.expressions);
+    args.settings.encoding.mode = parseStreamModeArgument(args.mode);
+    args.settings.encoding.step_hundredths = parseStepHundredths(args.step);
+    const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;
     try {
         source = stream::loadSource(args.source, names ? &*names : nullptr);

@@ -42,11 +42,11 @@ bool StreamSession::start(SuiteState& state) {
     stop();
     received_rate_.clear();
     try {
-        settings.extensions.clear();
-        if (encoding.mode != stream::StreamMode::Full) settings.extensions.push_back(encoding.mode);
+        // The fields stay as the user typed them; the player gets them with the offered mode
+        // and, for the demo server, its address.
+        stream::PlayerSettings player_settings = settings;
+        if (encoding.mode != stream::StreamMode::Full) player_settings.extensions = {encoding.mode};
         if (use_demo_server) {
-            remote_host_ = settings.host;
-            remote_port_ = settings.port;
             stream::StreamSource source =
                 demo_source.empty() ? stream::basicExpressionsSource(state.data.expressions)
                                     : stream::loadSource(demo_source, &state.data.expressions);
@@ -61,24 +61,21 @@ bool StreamSession::start(SuiteState& state) {
                 server_settings.rate_hz = 1000.0 / settings.speed_ms;
             demo_ = std::make_unique<stream::Server>(std::move(source), server_settings);
             demo_->start();
-            settings.host = "127.0.0.1";
-            settings.port = demo_->port();
+            player_settings.host = "127.0.0.1";
+            player_settings.port = demo_->port();
         }
         stream::PlayerResources resources{state.library, state.data.rules, state.data.expressions};
-        player_ = std::make_unique<stream::Player>(settings, std::move(resources), clock_);
+        player_ = std::make_unique<stream::Player>(player_settings, std::move(resources), clock_);
         player_->start();
         clock_.setPaused(false);
-        state.setStatus("Connecting to " + settings.host + ":" + std::to_string(settings.port) +
+        state.setStatus("Connecting to " +
+                        stream::formatHostPort(player_settings.host, player_settings.port) +
                         (use_demo_server ? " (the local demo server)" : ""));
         return true;
     } catch (const std::exception& e) {
         state.setStatus(startFailure("start", e), true);
     }
     player_.reset();
-    if (demo_) {
-        settings.host = remote_host_;
-        settings.port = remote_port_;
-    }
     demo_.reset();
     return false;
 }
@@ -102,9 +99,8 @@ void StreamSession::applyPreferences(const NetworkPreferences& p) {
 
 NetworkPreferences StreamSession::preferences() const {
     NetworkPreferences p;
-    // While the demo server runs, the fields hold its address; keep the one the user typed.
-    p.host = demo_ ? remote_host_ : settings.host;
-    p.port = demo_ ? remote_port_ : settings.port;
+    p.host = settings.host;
+    p.port = settings.port;
     p.buffer_size = settings.buffer_size;
     p.player_buffer_size = settings.player_buffer_size;
     p.speed_ms = settings.speed_ms;
@@ -147,11 +143,7 @@ void StreamSession::stop() {
         snapshot_ = player_->snapshot();
     }
     player_.reset();
-    if (demo_) {
-        demo_->stop();
-        settings.host = remote_host_;
-        settings.port = remote_port_;
-    }
+    if (demo_) demo_->stop();
     demo_.reset();
     clock_.setPaused(false);
 }

@@ -101,9 +101,6 @@ class StreamSession {
     std::unique_ptr<stream::Player> player_;
     stream::PlayerSnapshot snapshot_;
     RateWindow received_rate_;
-    /// The remote address the fields held before the demo server took them over.
-    std::string remote_host_ = "127.0.0.1";
-    int remote_port_ = stream::kDefaultPort;
 };
 
 }  // namespace facsimile::ui

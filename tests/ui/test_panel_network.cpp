@@ -150,8 +150,14 @@ TEST_CASE("the session keeps the remote address the user typed while the demo se
     CHECK(session.encoding.mode == stream::StreamMode::Keyframes);
     CHECK(session.preferences() == saved);
 
-    REQUIRE(session.start(state));  // the demo server (the default) takes over the address
-    CHECK(session.settings.port != 4242);
+    REQUIRE(session.start(state));  // the player connects to the demo server (the default)
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Streaming;
+    }));
+    CHECK(session.snapshot().server == session.demoAddress());
+    CHECK(session.snapshot().server != "10.0.0.2:4242");
+    CHECK(session.settings.host == "10.0.0.2");  // the fields stay as the user typed them
+    CHECK(session.settings.port == 4242);
     CHECK(session.preferences().port == 4242);
     CHECK(session.preferences().host == "10.0.0.2");
     session.stop();
