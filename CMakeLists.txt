@@ -1,12 +1,22 @@
 cmake_minimum_required(VERSION 3.25)
-project(facsimile VERSION 0.1.0 LANGUAGES CXX)
+project(facsimile VERSION 0.1.0
+        DESCRIPTION "FACS-driven facial animation on a Waters muscle rig, animated from AU streams"
+        LANGUAGES CXX)
+include(GNUInstallDirs)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(cmake/compile_time.cmake)
 
-add_compile_options(-Wall -Wextra -Wpedantic -Werror)
+# Warnings are errors in the team's builds (`make`, `make test`, CI turn FACSIMILE_WERROR on), not
+# in a user's or packager's plain configure: another compiler version may warn where ours does not.
+option(FACSIMILE_WERROR "Treat compiler warnings as errors" OFF)
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(FACSIMILE_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 # FACSIMILE_SANITIZE=thread or address builds everything with that sanitizer (`make test` runs
 # the stream tests under ThreadSanitizer in build-tsan, and every test under address in
@@ -36,7 +46,6 @@ find_package(PkgConfig REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(doctest REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
@@ -44,14 +53,25 @@ pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
-# Where the shipped data lives; the executable also honours FACSIMILE_DATA_DIR.
+# Where the shipped data lives: the source tree's data/ for a build tree, and
+# <prefix>/share/facsimile once installed, found from the executable's own folder
+# (engine/face/data_paths.hpp); FACSIMILE_DATA_DIR in the environment overrides both.
 set(FACSIMILE_DATA_DIR "${CMAKE_SOURCE_DIR}/data")
+set(FACSIMILE_INSTALL_DATADIR "${CMAKE_INSTALL_DATADIR}/facsimile")
+file(RELATIVE_PATH FACSIMILE_INSTALLED_DATA_FROM_EXE "/${CMAKE_INSTALL_BINDIR}"
+     "/${FACSIMILE_INSTALL_DATADIR}")
 # Where the shared fixtures sit beside the project (tests skip when absent).
 set(FACSIMILE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared")
 
-enable_testing()
+# BUILD_TESTING=OFF builds only the program (the Release build of `make package`).
+option(BUILD_TESTING "Build the tests and benchmarks" ON)
 
 add_subdirectory(engine)
 add_subdirectory(ui)
 add_subdirectory(app)
-add_subdirectory(tests)
+if(BUILD_TESTING)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(cmake/install.cmake)

@@ -5,8 +5,11 @@ BUILD_DIR ?= build
 BUILD_TYPE ?= RelWithDebInfo
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
+# The team's builds treat warnings as errors; a plain `cmake` configure (a user's, a packager's)
+# does not (CMakeLists.txt). Each build folder is configured again when this Makefile changes.
+TEAM_FLAGS = -DFACSIMILE_WERROR=ON
 
-.PHONY: all deps configure build run test test-asan test-tsan fuzz clean format
+.PHONY: all deps configure build run test test-asan test-tsan package fuzz clean format
 
 all: build
 
@@ -14,8 +17,8 @@ deps:
 	@echo "deps: start at $$(date +%T)"
 	@./third_party/install_deps.sh
 
-$(BUILD_DIR)/CMakeCache.txt:
-	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(CMAKE_FLAGS)
+$(BUILD_DIR)/CMakeCache.txt: Makefile
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(TEAM_FLAGS) $(CMAKE_FLAGS)
 
 configure: deps $(BUILD_DIR)/CMakeCache.txt
 
@@ -37,6 +40,8 @@ run: build
 test: build
 	@echo "test: normal tests start at $$(date +%T)"
 	cd $(BUILD_DIR) && xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS)
+	@echo "test: Release build (-O3, the program only) and .deb start at $$(date +%T)"
+	$(MAKE) package
 	@echo "test: ASan+UBSan stage starts at $$(date +%T)"
 	$(MAKE) test-asan
 	@echo "test: TSan stage starts at $$(date +%T)"
@@ -51,8 +56,8 @@ SANITIZER_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0 \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
-$(ASAN_DIR)/CMakeCache.txt:
-	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address
+$(ASAN_DIR)/CMakeCache.txt: Makefile
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address $(TEAM_FLAGS)
 
 test-asan: deps $(ASAN_DIR)/CMakeCache.txt
 	cmake --build $(ASAN_DIR) -j $(JOBS)
@@ -66,12 +71,25 @@ test-asan: deps $(ASAN_DIR)/CMakeCache.txt
 # that compiles only what test_stream needs.
 TSAN_DIR ?= build-tsan
 
-$(TSAN_DIR)/CMakeCache.txt:
-	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread
+$(TSAN_DIR)/CMakeCache.txt: Makefile
+	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread $(TEAM_FLAGS)
 
 test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	cmake --build $(TSAN_DIR) --target test_stream -j $(JOBS)
 	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_stream
+
+# The .deb (CPack, cmake/install.cmake) from a Release build of the program alone, warnings as
+# errors: `make test` runs it too, so an -O3-only warning cannot come back unseen.
+# Install it with `apt-get install ./$(RELEASE_DIR)/facsimile_VERSION_amd64.deb`.
+RELEASE_DIR ?= build-release
+
+$(RELEASE_DIR)/CMakeCache.txt: Makefile
+	cmake -S . -B $(RELEASE_DIR) -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF $(TEAM_FLAGS)
+
+package: deps $(RELEASE_DIR)/CMakeCache.txt
+	cmake --build $(RELEASE_DIR) -j $(JOBS)
+	cd $(RELEASE_DIR) && cpack -G DEB
+	@ls $(RELEASE_DIR)/facsimile_*.deb
 
 # libFuzzer (clang) over every parser and loader, FUZZ_SECONDS seconds each, in its own build.
 FUZZ_DIR ?= build-fuzz
@@ -88,4 +106,4 @@ format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR) $(TSAN_DIR) $(ASAN_DIR) $(FUZZ_DIR)
+	rm -rf $(BUILD_DIR) $(TSAN_DIR) $(ASAN_DIR) $(RELEASE_DIR) $(FUZZ_DIR)

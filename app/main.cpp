@@ -4,16 +4,20 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "commands.hpp"
 #include "stream/protocol.hpp"
 #include "ui/suite.hpp"
+#include "version.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{
         "facsimile: a FACS-driven face on a Waters muscle rig, animated from AU streams.\n"
         "With no subcommand it opens the tool suite."};
     app.require_subcommand(0, 1);
+    app.set_version_flag("--version", std::string("facsimile ") + facsimile::app::version() +
+                                          " (commit " + facsimile::app::buildCommit() + ")");
     facsimile::ui::SuiteOptions suite;
     app.add_option(
            "--quit-after-frames", suite.quit_after_frames,

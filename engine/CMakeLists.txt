@@ -14,11 +14,14 @@ function(facsimile_layer name folder)
 endfunction()
 
 facsimile_layer(facsimile_face face glm::glm nlohmann_json::nlohmann_json)
-target_compile_definitions(facsimile_face PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${FACSIMILE_DATA_DIR}")
+target_compile_definitions(facsimile_face PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${FACSIMILE_DATA_DIR}"
+                           FACSIMILE_INSTALLED_DATA_FROM_EXE="${FACSIMILE_INSTALLED_DATA_FROM_EXE}")
 facsimile_layer(facsimile_facs facs facsimile_face)
+facsimile_precompile(facsimile_facs nlohmann/json.hpp)
 # Networking: standalone asio (Debian libasio-dev, header-only), without Boost.
 facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads)
 target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
+facsimile_precompile(facsimile_stream asio.hpp nlohmann/json.hpp)
 
 add_library(facsimile_core INTERFACE)
 target_link_libraries(facsimile_core INTERFACE facsimile_face facsimile_facs facsimile_stream)
@@ -28,3 +31,4 @@ facsimile_layer(facsimile_render render facsimile_face PkgConfig::EPOXY PkgConfi
 
 # Measurements shared by the benchmarks (tests/bench) and `facsimile bench`.
 facsimile_layer(facsimile_bench bench facsimile_core facsimile_render)
+facsimile_precompile(facsimile_bench asio.hpp)

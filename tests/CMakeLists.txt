@@ -1,3 +1,4 @@
+find_package(doctest REQUIRED)
 include(${doctest_DIR}/doctest.cmake OPTIONAL RESULT_VARIABLE DOCTEST_CMAKE)
 if(NOT DOCTEST_CMAKE)
   include(/usr/lib/cmake/doctest/doctest.cmake)
@@ -7,14 +8,19 @@ set(FACSIMILE_TEST_DEFINES
     FACSIMILE_TEST_DATA_DIR="${FACSIMILE_DATA_DIR}"
     FACSIMILE_TEST_SHARED_DIR="${FACSIMILE_SHARED_DIR}")
 
+# doctest's main(), compiled once for every test executable.
+add_library(facsimile_doctest_main STATIC doctest_main.cpp)
+target_link_libraries(facsimile_doctest_main PUBLIC doctest::doctest)
+
 # One doctest executable per engine folder; each test case becomes a ctest entry.
 function(facsimile_test name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
     return()
   endif()
-  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp ${sources})
-  target_link_libraries(${name} PRIVATE doctest::doctest ${ARGN})
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE facsimile_doctest_main ${ARGN})
+  facsimile_precompile(${name} doctest/doctest.h)
   target_compile_definitions(${name} PRIVATE ${FACSIMILE_TEST_DEFINES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(name IN_LIST FACSIMILE_GL_TEST_TARGETS)
@@ -51,6 +57,9 @@ set_tests_properties("bench: deformation (smoke)" "bench: rendering, face and su
                      "bench: stream latency, throughput and fan-out (smoke)" PROPERTIES TIMEOUT 60)
 facsimile_test(test_facs facs facsimile_facs)
 facsimile_test(test_stream stream facsimile_stream)
+if(TARGET test_stream)
+  facsimile_precompile(test_stream asio.hpp)
+endif()
 facsimile_test(test_render render facsimile_render)
 facsimile_test(test_ui ui facsimile_ui)
 facsimile_test(test_app app facsimile_render)
@@ -76,6 +85,10 @@ add_test(NAME "app: render draws the neutral face"
 add_test(NAME "app: render with muscles, a view and overlays"
          COMMAND ${FACSIMILE_EXE} render --muscles "Left_Zygomatic_Major=1.2,Right_Zygomatic_Major=1.2,Jaw=0.4"
                  --view three-quarter --wireframe --overlay -o ${CMAKE_CURRENT_BINARY_DIR}/smile.png --size 320x240)
+# Installed as a user would (cmake/install.cmake): into a temporary prefix, run from another
+# folder with FACSIMILE_DATA_DIR unset, the data found beside the installed binary.
+add_test(NAME "app: render from an installed copy, in another folder"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_and_render.sh ${CMAKE_BINARY_DIR} ${PROJECT_VERSION})
 add_test(NAME "app: rig lists the channels" COMMAND ${FACSIMILE_EXE} rig)
 set_tests_properties("app: rig lists the channels" PROPERTIES
                      PASS_REGULAR_EXPRESSION "Left_Orbicularis_Oculi +sphincter +0..1")

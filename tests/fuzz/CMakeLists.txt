@@ -40,6 +40,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_library(fuzz_engine STATIC ${ENGINE_SOURCES})
   target_include_directories(fuzz_engine PUBLIC ${ROOT}/engine ${ROOT})
   target_compile_definitions(fuzz_engine PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${ROOT}/data"
+                             FACSIMILE_INSTALLED_DATA_FROM_EXE="../share/facsimile"
                              PUBLIC ASIO_STANDALONE)
   target_link_libraries(fuzz_engine PUBLIC nlohmann_json::nlohmann_json glm::glm Threads::Threads)
 
@@ -52,11 +53,12 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   return()
 endif()
 
-# In the normal build (included from tests/CMakeLists.txt).
+# In the normal build (included from tests/CMakeLists.txt). replay_main.cpp is compiled once.
+add_library(facsimile_replay_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
 foreach(harness ${FUZZ_HARNESSES})
-  add_executable(replay_${harness} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp
-                                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${harness}.cpp)
-  target_link_libraries(replay_${harness} PRIVATE facsimile_face facsimile_facs facsimile_stream)
+  add_executable(replay_${harness} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${harness}.cpp)
+  target_link_libraries(replay_${harness} PRIVATE facsimile_replay_main facsimile_face facsimile_facs
+                                                  facsimile_stream)
   target_compile_definitions(replay_${harness} PRIVATE FACSIMILE_FUZZ_DATA_DIR="${FACSIMILE_DATA_DIR}")
   add_test(NAME "fuzz corpus: ${harness}"
            COMMAND replay_${harness} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${harness})

@@ -1,0 +1,20 @@
+# Compile time (docs/reliability.md, "Compile time"): `make test` compiles the project three times
+# (normal, ASan+UBSan, TSan), so every target is compiled as a unity build (its sources in batches
+# of CMAKE_UNITY_BUILD_BATCH_SIZE, each batch one translation unit: the heavy headers parsed and
+# their inline code generated once per batch instead of once per file), and the heavy third-party
+# headers are precompiled per target (facsimile_precompile below), which is what speeds up an
+# incremental build with FACSIMILE_UNITY_BUILD=OFF.
+# Sources of one target share a batch, so names in their anonymous namespaces must differ.
+option(FACSIMILE_UNITY_BUILD "Compile each target's sources in batches (unity build)" ON)
+option(FACSIMILE_PCH "Precompile the heavy third-party headers (doctest, nlohmann-json, asio, CLI11)" ON)
+set(CMAKE_UNITY_BUILD ${FACSIMILE_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+
+# facsimile_precompile(target header...): precompile these system headers for target.
+function(facsimile_precompile target)
+  if(FACSIMILE_PCH)
+    list(TRANSFORM ARGN PREPEND "<")
+    list(TRANSFORM ARGN APPEND ">")
+    target_precompile_headers(${target} PRIVATE ${ARGN})
+  endif()
+endfunction()
