@@ -88,7 +88,7 @@ void ViewportPanel::draw(SuiteState& state) {
     if (uploaded_version_ != state.pose_version) {
         try {
             state.model.deform(state.activations, positions_, normals_);
-            renderer_->setPose(positions_, normals_);
+            renderer_->setPose(positions_, normals_, state.activations);
         } catch (const std::exception& e) {
             state.setStatus(e.what(), true);
         }

@@ -24,7 +24,8 @@ double secondsSince(Clock::time_point start) {
 face::FaceModel subdividedFace(const face::FaceModel& model, int levels) {
     face::Mesh mesh = face::subdivide(model.mesh, levels);
     face::RigInfluence influence = face::RigInfluence::build(model.rig, mesh);
-    return face::FaceModel{std::move(mesh), model.rig, std::move(influence), model.texture_path};
+    return face::FaceModel{std::move(mesh), model.rig, std::move(influence), model.texture_path,
+                           model.wrinkle_paths};
 }
 
 std::vector<float> everyChannelActive(const face::Rig& rig) {

@@ -1,6 +1,8 @@
 #include "face/deform.hpp"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -144,7 +146,68 @@ void rotateByJaw(const JawRotation& jaw, float activation, std::span<const float
     }
 }
 
+void followSeam(std::span<const SeamFollower> followers, std::span<const glm::vec3> rest,
+                std::span<glm::vec3> positions) {
+    for (const SeamFollower& f : followers) {
+        glm::vec3 moved{0.0f};
+        for (std::size_t k = 0; k < SeamFollower::kAnchors; ++k) {
+            moved += f.weights[k] * (positions[f.anchors[k]] - rest[f.anchors[k]]);
+        }
+        positions[f.vertex] += moved;
+    }
+}
+
 }  // namespace
+
+std::vector<SeamFollower> computeSeamFollowers(const Rig& rig, const Mesh& mesh) {
+    std::vector<SeamFollower> followers;
+    const SeamFollowers& spec = rig.followers();
+    if (spec.parts.empty()) return followers;
+    const std::size_t anchor_part = *mesh.partIndex(spec.anchor_part);
+    std::vector<bool> following(mesh.vertexCount(), false);
+    for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
+        const std::string& part = mesh.parts[mesh.vertex_part[v]].name;
+        following[v] = std::find(spec.parts.begin(), spec.parts.end(), part) != spec.parts.end();
+    }
+    // The seam: anchor-part vertices that share a triangle with a following vertex.
+    std::vector<std::uint32_t> seam;
+    std::vector<bool> on_seam(mesh.vertexCount(), false);
+    for (const glm::uvec3& t : mesh.triangles) {
+        if (!following[t.x] && !following[t.y] && !following[t.z]) continue;
+        for (std::uint32_t v : {t.x, t.y, t.z}) {
+            if (mesh.vertex_part[v] == anchor_part && !on_seam[v]) {
+                on_seam[v] = true;
+                seam.push_back(v);
+            }
+        }
+    }
+    if (seam.size() < SeamFollower::kAnchors) return followers;
+    for (std::uint32_t v = 0; v < mesh.vertexCount(); ++v) {
+        if (!following[v]) continue;
+        std::array<std::pair<float, std::uint32_t>, SeamFollower::kAnchors> nearest;
+        nearest.fill({std::numeric_limits<float>::infinity(), 0});
+        for (std::uint32_t a : seam) {
+            float d = glm::distance(mesh.positions[v], mesh.positions[a]);
+            if (d < nearest.back().first) {
+                nearest.back() = {d, a};
+                std::sort(nearest.begin(), nearest.end());
+            }
+        }
+        const float fade = 1.0f - smoothstep(0.0f, spec.radius, nearest.front().first);
+        if (fade <= 0.0f) continue;
+        SeamFollower f;
+        f.vertex = v;
+        float total = 0.0f;
+        for (std::size_t k = 0; k < SeamFollower::kAnchors; ++k) {
+            f.anchors[k] = nearest[k].second;
+            f.weights[k] = 1.0f / (nearest[k].first * nearest[k].first + 1e-3f);
+            total += f.weights[k];
+        }
+        for (float& w : f.weights) w *= fade / total;
+        followers.push_back(f);
+    }
+    return followers;
+}
 
 bool evaluateInfluence(const Channel& channel, const glm::vec3& rest, float jaw_weight,
                        VertexInfluence& out) {
@@ -201,6 +264,7 @@ RigInfluence RigInfluence::build(const Rig& rig, const Mesh& mesh) {
     rig.validateAgainst(mesh);
     RigInfluence influence;
     influence.jaw_weights_ = computeJawWeights(rig, mesh);
+    influence.followers_ = computeSeamFollowers(rig, mesh);
     influence.channels_.resize(rig.channelCount());
     for (std::size_t c = 0; c < rig.channelCount(); ++c) {
         const Channel& channel = rig.channel(c);
@@ -274,6 +338,7 @@ void DeformJob::run() const {
         for (const auto& vi : influence->channel(c)) positions[vi.vertex] += displacement(vi, activation);
     }
     if (jaw) rotateByJaw(*jaw, jaw_activation, influence->jawWeights(), positions);
+    followSeam(influence->followers(), mesh->positions, positions);
     if (!normals.empty()) computeNormals(positions, mesh->triangles, normals);
 }
 
@@ -300,6 +365,7 @@ void DeformJob::runReference() const {
         }
     }
     if (jaw) rotateByJaw(*jaw, jaw_activation, jaw_weights, positions);
+    followSeam(computeSeamFollowers(*rig, *mesh), mesh->positions, positions);
     if (!normals.empty()) computeNormals(positions, mesh->triangles, normals);
 }
 

@@ -8,7 +8,10 @@
 //      vertex never crosses the lid slit;
 //   2. the jaw then rotates each displaced vertex about its pivot axis by weight x angle, so
 //      lower-lip shapes made by muscles ride along with the open jaw;
-//   3. normals are recomputed from the final positions.
+//   3. the parts that follow the face (the head's cranium, neck and hair) take, near the seam, a
+//      blend of the displacements of the nearest seam vertices of the face, fading with distance,
+//      so the head never tears from the face;
+//   4. normals are recomputed from the final positions.
 // Because step 1 uses rest positions, each channel's per-vertex factors are precomputed once
 // (RigInfluence) and a frame only visits the vertices inside each muscle's zone.
 
@@ -42,6 +45,14 @@ struct VertexInfluence {
     float limit{std::numeric_limits<float>::infinity()};
 };
 
+/// A vertex of a following part and the seam vertices whose displacement it takes.
+struct SeamFollower {
+    static constexpr std::size_t kAnchors = 4;
+    std::uint32_t vertex{};
+    std::uint32_t anchors[kAnchors]{};
+    float weights[kAnchors]{};  ///< already faded by the distance to the seam
+};
+
 /// The per-channel influences of a rig on a mesh, precomputed from the rest pose. Holds copies
 /// of nothing but the factors; the rig and mesh it was built from must outlive no one (it keeps
 /// no references). Immutable after build(); safe to share between threads.
@@ -54,6 +65,8 @@ public:
     const std::vector<VertexInfluence>& channel(std::size_t index) const { return channels_.at(index); }
     /// Per-vertex jaw weight 0..1 (0 everywhere when the rig has no jaw channel).
     const std::vector<float>& jawWeights() const { return jaw_weights_; }
+    /// The vertices that follow the face, with their seam anchors (empty for a face alone).
+    const std::vector<SeamFollower>& followers() const { return followers_; }
     std::size_t vertexCount() const { return jaw_weights_.size(); }
     std::size_t channelCount() const { return channels_.size(); }
     /// Sum over channels of the vertices visited per frame (for benchmarks and docs).
@@ -62,7 +75,11 @@ public:
 private:
     std::vector<std::vector<VertexInfluence>> channels_;
     std::vector<float> jaw_weights_;
+    std::vector<SeamFollower> followers_;
 };
+
+/// The seam followers of a rig on a mesh (see SeamFollowers), as RigInfluence holds them.
+std::vector<SeamFollower> computeSeamFollowers(const Rig& rig, const Mesh& mesh);
 
 /// The per-vertex response of one channel at a rest position, or nothing when the vertex lies
 /// outside the channel's zone. `mouth_side_weight` is the vertex's jaw weight (for masks).

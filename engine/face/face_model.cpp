@@ -8,10 +8,20 @@ FaceModel FaceModel::load(const std::filesystem::path& rig_path) {
     Rig rig = Rig::load(rig_path);
     Mesh mesh = Mesh::loadObj(rig_path.parent_path() / rig.meshFile());
     try {
+        rig.place(mesh);
         RigInfluence influence = RigInfluence::build(rig, mesh);
         std::filesystem::path texture = rig_path.parent_path() / "skin.png";
         if (!std::filesystem::exists(texture)) texture.clear();
-        return FaceModel{std::move(mesh), std::move(rig), std::move(influence), std::move(texture)};
+        std::vector<std::filesystem::path> wrinkles;
+        for (const auto& name : rig.wrinkles().textures) {
+            std::filesystem::path path = rig_path.parent_path() / name;
+            if (!std::filesystem::exists(path)) {
+                throw RigError("wrinkles.textures: " + path.string() + " does not exist");
+            }
+            wrinkles.push_back(std::move(path));
+        }
+        return FaceModel{std::move(mesh), std::move(rig), std::move(influence), std::move(texture),
+                         std::move(wrinkles)};
     } catch (const RigError& e) {
         throw RigError(rig_path.string() + ": " + e.what());
     }

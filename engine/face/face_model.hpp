@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <vector>
 
 #include "face/deform.hpp"
 #include "face/mesh.hpp"
@@ -15,6 +16,7 @@ struct FaceModel {
     Rig rig;
     RigInfluence influence;
     std::filesystem::path texture_path;  ///< skin texture beside the mesh; empty when there is none
+    std::vector<std::filesystem::path> wrinkle_paths;  ///< rig.wrinkles().textures, resolved
 
     /// Loads `rig_path` and the mesh it names (relative to the rig's folder). Throws MeshError
     /// or RigError naming the file and field.

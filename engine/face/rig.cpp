@@ -1,6 +1,8 @@
 #include "face/rig.hpp"
 
+#include <algorithm>
 #include <climits>
+#include <stdexcept>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -106,6 +108,30 @@ public:
         return v;
     }
 
+    /// A point in coordinates, or {"landmark": name, "offset": [dx, dy, dz]} recorded in
+    /// `attachments` for Rig::place (the coordinates stay 0 until then).
+    glm::vec3 point(const std::string& field, std::map<std::string, Attachment>& attachments) const {
+        const json& value = get(field);
+        if (!value.is_object()) return vec3(field);
+        FieldReader at(value, origin_, path_ + "." + field);
+        Attachment a;
+        a.landmark = at.text("landmark");
+        if (a.landmark.empty()) at.fail("landmark", "must name a landmark");
+        a.offset = at.has("offset") ? at.vec3("offset") : glm::vec3(0.0f);
+        attachments[field] = a;
+        return glm::vec3(0.0f);
+    }
+
+    /// A list of vertex indices, or the name of a landmark whose vertices it is (recorded in
+    /// `sets` by field name for Rig::place).
+    std::vector<int> indicesOrLandmark(const std::string& field, std::map<std::string, std::string>& sets) const {
+        if (has(field) && get(field).is_string()) {
+            sets[field] = get(field).get<std::string>();
+            return {};
+        }
+        return indices(field);
+    }
+
     glm::vec3 direction(const std::string& field) const {
         glm::vec3 v = vec3(field);
         float len = glm::length(v);
@@ -188,9 +214,11 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
     switch (c.kind) {
         case ChannelKind::Linear: {
             auto& m = c.linear;
-            m.head = named.vec3("head");
-            m.tail = named.vec3("tail");
-            if (glm::length(m.head - m.tail) < 1e-4f) named.fail("head", "must differ from tail");
+            m.head = named.point("head", c.attachments);
+            m.tail = named.point("tail", c.attachments);
+            if (c.attachments.empty() && glm::length(m.head - m.tail) < 1e-4f) {
+                named.fail("head", "must differ from tail");
+            }
             readFalloff(named, m.fall_start, m.fall_end);
             m.zone_degrees = named.positive("zone_degrees");
             if (m.zone_degrees >= 90) named.fail("zone_degrees", "must be less than 90");
@@ -207,7 +235,7 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             } else {
                 named.fail("mode", "'" + mode + "' is not one of mouth, eye");
             }
-            m.centre = named.vec3("centre");
+            m.centre = named.point("centre", c.attachments);
             m.major_axis = named.direction("major_axis");
             m.normal = named.direction("normal");
             // Keep the frame orthonormal even when the file's axes are a little off.
@@ -232,9 +260,11 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
         }
         case ChannelKind::Sheet: {
             auto& m = c.sheet;
-            m.origin = named.vec3("origin");
-            m.edge = named.vec3("edge");
-            if (glm::length(m.edge - m.origin) < 1e-4f) named.fail("edge", "must differ from origin");
+            m.origin = named.point("origin", c.attachments);
+            m.edge = named.point("edge", c.attachments);
+            if (c.attachments.empty() && glm::length(m.edge - m.origin) < 1e-4f) {
+                named.fail("edge", "must differ from origin");
+            }
             m.pull = named.direction("pull");
             readFalloff(named, m.fall_start, m.fall_end);
             m.depth = named.positive("depth");
@@ -243,7 +273,7 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
         }
         case ChannelKind::Jaw: {
             auto& m = c.jaw;
-            m.pivot = named.vec3("pivot");
+            m.pivot = named.point("pivot", c.attachments);
             m.axis = named.direction("axis");
             m.max_degrees = named.positive("max_degrees");
             m.lip_corner_x = named.positive("lip_corner_x");
@@ -253,10 +283,12 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             m.fade_end_x = named.positive("fade_end_x");
             if (m.fade_end_x <= m.fade_start_x) named.fail("fade_end_x", "must be greater than fade_start_x");
             const json& line = named.get("mouth_line");
-            if (!line.is_array() || line.size() < 2) {
+            if (line.is_string()) {
+                c.landmark_sets["mouth_line"] = line.get<std::string>();
+            } else if (!line.is_array() || line.size() < 2) {
                 named.fail("mouth_line", "must be an array of at least 2 [x, y] points");
             }
-            for (const auto& point : line) {
+            for (const auto& point : line.is_array() ? line : json::array()) {
                 if (!point.is_array() || point.size() != 2 || !asFloat(point[0]) ||
                     !asFloat(point[1])) {
                     named.fail("mouth_line", "must be an array of at least 2 [x, y] points");
@@ -268,8 +300,8 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
                 m.mouth_line_x.push_back(x);
                 m.mouth_line_y.push_back(*asFloat(point[1]));
             }
-            m.follow_vertices = named.indices("follow_vertices");
-            m.anchor_vertices = named.indices("anchor_vertices");
+            m.follow_vertices = named.indicesOrLandmark("follow_vertices", c.landmark_sets);
+            m.anchor_vertices = named.indicesOrLandmark("anchor_vertices", c.landmark_sets);
             if (named.has("part_weights")) {
                 const json& weights = named.get("part_weights");
                 if (!weights.is_object()) named.fail("part_weights", "must map part names to weights");
@@ -288,6 +320,83 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
 
 }  // namespace
 
+// Reads "wrinkles": {"textures": [...], "depth": cm, "layers": [{"name", "texture", "component",
+// "drivers": {channel: gain}}]}. Needs the rig's channels, so it runs after they are read.
+namespace {
+Wrinkles parseWrinkles(const json& object, const std::string& origin, const Rig& rig) {
+    FieldReader top(object, origin, "wrinkles");
+    Wrinkles wrinkles;
+    const json& textures = top.get("textures");
+    if (!textures.is_array() || textures.empty() || textures.size() > 2) {
+        top.fail("textures", "must be an array of 1 or 2 file names");
+    }
+    for (const auto& t : textures) {
+        if (!t.is_string() || t.get<std::string>().empty()) top.fail("textures", "must hold file names");
+        wrinkles.textures.push_back(t.get<std::string>());
+    }
+    wrinkles.depth = top.positive("depth");
+    const json& layers = top.get("layers");
+    if (!layers.is_array() || layers.size() > Wrinkles::kMaxLayers) {
+        top.fail("layers", "must be an array of at most " + std::to_string(Wrinkles::kMaxLayers) + " layers");
+    }
+    for (std::size_t i = 0; i < layers.size(); ++i) {
+        FieldReader layer(layers[i], origin, "wrinkles.layers[" + std::to_string(i) + "]");
+        WrinkleLayer w;
+        w.name = layer.text("name");
+        const float texture = layer.number("texture");
+        const float component = layer.number("component");
+        if (texture != std::floor(texture) || texture < 0 || texture >= static_cast<float>(wrinkles.textures.size())) {
+            layer.fail("texture", "must index wrinkles.textures");
+        }
+        if (component != std::floor(component) || component < 0 || component > 3) {
+            layer.fail("component", "must be 0, 1, 2 or 3 (r, g, b, a)");
+        }
+        w.texture = static_cast<int>(texture);
+        w.component = static_cast<int>(component);
+        const json& drivers = layer.get("drivers");
+        if (!drivers.is_object() || drivers.empty()) layer.fail("drivers", "must map channel names to gains");
+        for (auto it = drivers.begin(); it != drivers.end(); ++it) {
+            if (!it.value().is_number()) layer.fail("drivers." + it.key(), "must be a number");
+            const float gain = asFloat(it.value()).value_or(-1.0f);
+            if (!(gain > 0.0f && gain <= 10.0f)) layer.fail("drivers." + it.key(), "must be within 0..10");
+            auto left = rig.channelIndex("Left_" + it.key());
+            auto right = rig.channelIndex("Right_" + it.key());
+            auto both = rig.channelIndex(it.key());
+            if (left && right) {
+                w.left.emplace_back(*left, gain);
+                w.right.emplace_back(*right, gain);
+            } else if (both) {
+                w.left.emplace_back(*both, gain);
+                w.right.emplace_back(*both, gain);
+            } else {
+                layer.fail("drivers." + it.key(), "is not a channel of this rig (nor Left_/Right_ of one)");
+            }
+        }
+        wrinkles.layers.push_back(std::move(w));
+    }
+    return wrinkles;
+}
+}  // namespace
+
+std::vector<float> Rig::wrinkleWeights(std::span<const float> activations) const {
+    if (activations.size() != channels_.size()) {
+        throw std::invalid_argument("wrinkle weights: " + std::to_string(activations.size()) +
+                                    " activations for " + std::to_string(channels_.size()) + " channels");
+    }
+    std::vector<float> weights;
+    weights.reserve(2 * wrinkles_.layers.size());
+    auto sum = [&](const std::vector<std::pair<std::size_t, float>>& drivers) {
+        float total = 0.0f;
+        for (const auto& [channel, gain] : drivers) total += gain * activations[channel];
+        return std::clamp(total, 0.0f, 1.0f);
+    };
+    for (const auto& layer : wrinkles_.layers) {
+        weights.push_back(sum(layer.left));
+        weights.push_back(sum(layer.right));
+    }
+    return weights;
+}
+
 std::string_view kindName(ChannelKind kind) {
     switch (kind) {
         case ChannelKind::Linear: return "linear";
@@ -298,12 +407,149 @@ std::string_view kindName(ChannelKind kind) {
     return "unknown";
 }
 
+namespace {
+json readJsonFile(const std::filesystem::path& path, const std::string& what) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw RigError(path.string() + ": cannot open the " + what);
+    std::ostringstream text;
+    text << in.rdbuf();
+    try {
+        return json::parse(text.str());
+    } catch (const json::exception& e) {
+        throw RigError(path.string() + ": not valid JSON: " + e.what());
+    }
+}
+}  // namespace
+
 Rig Rig::load(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw RigError(path.string() + ": cannot open the rig file");
     std::ostringstream text;
     text << in.rdbuf();
-    return parse(text.str(), path.string());
+    Rig rig = parse(text.str(), path.string());
+    if (!rig.landmark_file_.empty()) {
+        const std::filesystem::path file = path.parent_path() / rig.landmark_file_;
+        const json document = readJsonFile(file, "landmark file");
+        FieldReader top(document, file.string(), "");
+        if (top.text("format") != "facsimile.landmarks") top.fail("format", "must be \"facsimile.landmarks\"");
+        const json& version = top.get("version");
+        if (!version.is_number_integer() || version.get<std::int64_t>() != 1) {
+            top.fail("version", "must be 1 (this facsimile reads version 1)");
+        }
+        rig.readLandmarks(top.get("landmarks"), file.string(), "landmarks");
+    }
+    return rig;
+}
+
+void Rig::readLandmarks(const json& landmarks, const std::string& origin, const std::string& field) {
+    if (!landmarks.is_object()) {
+        throw RigError(origin + ": " + field + ": must map names to vertex indices");
+    }
+    for (auto it = landmarks.begin(); it != landmarks.end(); ++it) {
+        const std::string where = origin + ": " + field + "." + it.key();
+        std::vector<int> vertices;
+        if (it.value().is_array()) {
+            for (const auto& item : it.value()) {
+                const std::optional<int> index = asIndex(item);
+                if (!index) throw RigError(where + ": must hold vertex indices (whole numbers >= 0)");
+                vertices.push_back(*index);
+            }
+            if (vertices.empty()) throw RigError(where + ": must hold at least one vertex index");
+        } else {
+            const std::optional<int> index = asIndex(it.value());
+            if (!index) throw RigError(where + ": must be a vertex index (a whole number >= 0) or a list of them");
+            vertices.push_back(*index);
+        }
+        landmarks_[it.key()] = vertices.front();
+        landmark_sets_[it.key()] = std::move(vertices);
+    }
+}
+
+void Rig::place(const Mesh& mesh) {
+    if (unplaced_.empty()) return;  // nothing given by landmark
+    channels_ = unplaced_;
+    auto vertexOf = [&](int v, const std::string& where) -> const glm::vec3& {
+        if (v < 0 || static_cast<std::size_t>(v) >= mesh.vertexCount()) {
+            throw RigError(where + ": vertex " + std::to_string(v) + " is outside the mesh (" +
+                           std::to_string(mesh.vertexCount()) + " vertices)");
+        }
+        return mesh.positions[static_cast<std::size_t>(v)];
+    };
+    auto setOf = [&](const std::string& name, const std::string& where) -> const std::vector<int>& {
+        auto it = landmark_sets_.find(name);
+        if (it == landmark_sets_.end()) {
+            throw RigError(where + ": no landmark named '" + name + "'" +
+                           (landmark_file_.empty() ? std::string() : " in " + landmark_file_));
+        }
+        return it->second;
+    };
+    auto position = [&](const std::string& name, const std::string& where) {
+        glm::vec3 sum{0.0f};
+        const auto& set = setOf(name, where);
+        for (int v : set) sum += vertexOf(v, where);
+        return sum / static_cast<float>(set.size());
+    };
+    float scale = 1.0f;
+    if (scale_landmarks_.size() == 2 && reference_span_ > 0.0f) {
+        const float span = glm::distance(position(scale_landmarks_[0], "scale_landmarks"),
+                                         position(scale_landmarks_[1], "scale_landmarks"));
+        if (!(span > 1e-4f)) throw RigError("scale_landmarks: the two landmarks coincide on this mesh");
+        scale = span / reference_span_;
+    }
+    for (Channel& c : channels_) {
+        const std::string where = "channels." + c.name;
+        for (const auto& [field, at] : c.attachments) {
+            const glm::vec3 p = position(at.landmark, where + "." + field) + at.offset * scale;
+            if (field == "tail") c.linear.tail = p;
+            else if (field == "head") c.linear.head = p;
+            else if (field == "centre") c.sphincter.centre = p;
+            else if (field == "origin") c.sheet.origin = p;
+            else if (field == "edge") c.sheet.edge = p;
+            else if (field == "pivot") c.jaw.pivot = p;
+        }
+        for (const auto& [field, name] : c.landmark_sets) {
+            const auto& set = setOf(name, where + "." + field);
+            if (field == "follow_vertices") c.jaw.follow_vertices = set;
+            else if (field == "anchor_vertices") c.jaw.anchor_vertices = set;
+            else if (field == "mouth_line") {
+                // The closed mouth line as y(|x|) from the landmark's vertices on one side.
+                std::vector<std::pair<float, float>> line;
+                for (int v : set) {
+                    const glm::vec3& q = vertexOf(v, where + ".mouth_line");
+                    line.emplace_back(std::abs(q.x), q.y);
+                }
+                std::sort(line.begin(), line.end());
+                c.jaw.mouth_line_x.clear();
+                c.jaw.mouth_line_y.clear();
+                for (const auto& [x, y] : line) {
+                    if (!c.jaw.mouth_line_x.empty() && x <= c.jaw.mouth_line_x.back() + 1e-4f) continue;
+                    c.jaw.mouth_line_x.push_back(x);
+                    c.jaw.mouth_line_y.push_back(y);
+                }
+                if (c.jaw.mouth_line_x.size() < 2) {
+                    throw RigError(where + ".mouth_line: landmark '" + name + "' gives fewer than 2 points");
+                }
+            }
+        }
+        if (scale != 1.0f) {
+            for (float* length : {&c.linear.fall_start, &c.linear.fall_end, &c.linear.strength,
+                                  &c.sphincter.semi_major, &c.sphincter.semi_minor, &c.sphincter.depth,
+                                  &c.sphincter.push, &c.sphincter.upper_reach, &c.sphincter.lower_reach,
+                                  &c.sheet.fall_start, &c.sheet.fall_end, &c.sheet.depth, &c.sheet.strength,
+                                  &c.jaw.lip_corner_x, &c.jaw.lip_ramp, &c.jaw.cheek_ramp, &c.jaw.fade_start_x,
+                                  &c.jaw.fade_end_x}) {
+                *length *= scale;
+            }
+        }
+        if (c.kind == ChannelKind::Linear && glm::length(c.linear.head - c.linear.tail) < 1e-4f) {
+            throw RigError(where + ".head: lands on its tail on this mesh");
+        }
+        if (c.kind == ChannelKind::Sheet && glm::length(c.sheet.edge - c.sheet.origin) < 1e-4f) {
+            throw RigError(where + ".edge: lands on its origin on this mesh");
+        }
+    }
+    scale_ = scale;
+    placed_ = true;
 }
 
 Rig Rig::parse(std::string_view json_text, const std::string& origin) {
@@ -339,15 +585,32 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
         }
         rig.channels_.push_back(std::move(channel));
     }
-    if (top.has("landmarks")) {
-        const json& landmarks = top.get("landmarks");
-        if (!landmarks.is_object()) top.fail("landmarks", "must map names to vertex indices");
-        for (auto it = landmarks.begin(); it != landmarks.end(); ++it) {
-            const std::optional<int> index = asIndex(it.value());
-            if (!index) top.fail("landmarks." + it.key(), "must be a vertex index (a whole number >= 0)");
-            rig.landmarks_[it.key()] = *index;
+    if (top.has("followers")) {
+        FieldReader followers(top.get("followers"), origin, "followers");
+        const json& parts = followers.get("parts");
+        if (!parts.is_array()) followers.fail("parts", "must be an array of part names");
+        for (const auto& part : parts) {
+            if (!part.is_string()) followers.fail("parts", "must be an array of part names");
+            rig.followers_.parts.push_back(part.get<std::string>());
         }
+        rig.followers_.anchor_part = followers.textOr("anchor_part", "skin");
+        rig.followers_.radius = followers.positive("radius");
     }
+    if (top.has("wrinkles")) rig.wrinkles_ = parseWrinkles(top.get("wrinkles"), origin, rig);
+    if (top.has("landmarks")) rig.readLandmarks(top.get("landmarks"), origin, "landmarks");
+    rig.landmark_file_ = top.textOr("landmark_file", "");
+    if (top.has("scale_landmarks")) {
+        const json& names = top.get("scale_landmarks");
+        if (!names.is_array() || names.size() != 2 || !names[0].is_string() || !names[1].is_string()) {
+            top.fail("scale_landmarks", "must be an array of two landmark names");
+        }
+        rig.scale_landmarks_ = {names[0].get<std::string>(), names[1].get<std::string>()};
+        rig.reference_span_ = top.positive("reference_span");
+    }
+    for (const Channel& c : rig.channels_) {
+        if (!c.attachments.empty() || !c.landmark_sets.empty()) rig.placed_ = false;
+    }
+    if (!rig.placed_ || !rig.scale_landmarks_.empty()) rig.unplaced_ = rig.channels_;
     return rig;
 }
 
@@ -365,13 +628,22 @@ int Rig::landmark(std::string_view name) const {
 }
 
 void Rig::validateAgainst(const Mesh& mesh) const {
+    if (!placed_) throw RigError("the rig gives points by landmark and has not been placed on this mesh");
     auto check = [&](int vertex, const std::string& where) {
         if (vertex < 0 || static_cast<std::size_t>(vertex) >= mesh.vertexCount()) {
             throw RigError(where + ": vertex " + std::to_string(vertex) + " is outside the mesh (" +
                            std::to_string(mesh.vertexCount()) + " vertices)");
         }
     };
-    for (const auto& [name, vertex] : landmarks_) check(vertex, "landmarks." + name);
+    for (const auto& [name, vertices] : landmark_sets_) {
+        for (int vertex : vertices) check(vertex, "landmarks." + name);
+    }
+    for (const auto& part : followers_.parts) {
+        if (!mesh.partIndex(part)) throw RigError("followers.parts: the mesh has no part '" + part + "'");
+    }
+    if (!followers_.parts.empty() && !mesh.partIndex(followers_.anchor_part)) {
+        throw RigError("followers.anchor_part: the mesh has no part '" + followers_.anchor_part + "'");
+    }
     for (const auto& c : channels_) {
         for (const auto& part : c.parts) {
             if (!mesh.partIndex(part)) {

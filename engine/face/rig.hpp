@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <glm/vec3.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 namespace facsimile::face {
 
@@ -84,6 +86,13 @@ struct JawRotation {
 /// the lips touch at rest. The weight is the jaw's own per-vertex weight (1 on the lower lip).
 enum class MouthMask { None, Upper, Lower };
 
+/// A point of a channel given relative to a named landmark of the mesh instead of in coordinates:
+/// it lands at the landmark's position plus `offset` times the mesh's scale (see Rig::place).
+struct Attachment {
+    std::string landmark;
+    glm::vec3 offset{0.0f};  ///< cm on the reference face
+};
+
 struct Channel {
     std::string name;
     ChannelKind kind{ChannelKind::Linear};
@@ -96,6 +105,42 @@ struct Channel {
     SphincterMuscle sphincter;
     SheetMuscle sheet;
     JawRotation jaw;
+    /// Points given by landmark, by field name ("tail", "head", "centre", "origin", "edge",
+    /// "pivot"); resolved into the fields above by Rig::place.
+    std::map<std::string, Attachment> attachments;
+    /// Jaw vertex lists and the mouth line given by landmark name ("follow_vertices",
+    /// "anchor_vertices", "mouth_line"); resolved by Rig::place.
+    std::map<std::string, std::string> landmark_sets;
+};
+
+/// Parts of a whole head that no muscle moves directly (cranium, neck, hair) but that must stay
+/// joined to the face: each of their vertices near the face follows the displacement of the
+/// nearest face vertices on the seam, fading to none at `radius` from it.
+struct SeamFollowers {
+    std::vector<std::string> parts;  ///< mesh parts that follow; empty when the mesh is a face alone
+    std::string anchor_part{"skin"};  ///< the part they follow
+    float radius{3.5f};               ///< cm from the seam where following has faded out
+};
+
+/// One crease pattern of the skin (forehead lines, crow's feet, ...): a height map in one colour
+/// component of a wrinkle texture, shown in proportion to the activation of the muscles that
+/// make it, on each side of the face separately.
+struct WrinkleLayer {
+    std::string name;
+    int texture{0};    ///< index into Wrinkles::textures
+    int component{0};  ///< 0..3: the texture's r, g, b or a
+    /// (channel index, gain) of each driving muscle on the subject's left and right half. A
+    /// driver named without a side ("Frontalis_Inner") means Left_/Right_ when the rig has them,
+    /// else the one channel for both halves.
+    std::vector<std::pair<std::size_t, float>> left, right;
+};
+
+/// Activation-driven wrinkle shading: the textures (relative to the rig's folder) and layers.
+struct Wrinkles {
+    static constexpr std::size_t kMaxLayers = 8;  ///< 2 textures x 4 components
+    std::vector<std::string> textures;
+    std::vector<WrinkleLayer> layers;
+    float depth{0.06f};  ///< cm of relief at full weight (the renderer's bump scale)
 };
 
 /// Thrown for a rig file that cannot be used; the message names the file and the field.
@@ -106,7 +151,8 @@ public:
 
 class Rig {
 public:
-    /// Reads and validates a rig file. Throws RigError naming the file and the field.
+    /// Reads and validates a rig file, and the landmark file it names (relative to its folder).
+    /// Throws RigError naming the file and the field.
     static Rig load(const std::filesystem::path& path);
     /// Parses rig JSON text; `origin` names the source in error messages.
     static Rig parse(std::string_view json_text, const std::string& origin);
@@ -119,18 +165,55 @@ public:
     /// The mesh file the rig was authored for, relative to the rig file's folder.
     const std::string& meshFile() const { return mesh_file_; }
 
-    /// Named landmarks: name -> vertex index in the face mesh.
+    /// Named landmarks: name -> vertex index in the face mesh (the first vertex of a landmark
+    /// that is the mean of several).
     const std::map<std::string, int>& landmarks() const { return landmarks_; }
+    /// Every landmark's vertices (one, or several whose mean it is).
+    const std::map<std::string, std::vector<int>>& landmarkVertices() const { return landmark_sets_; }
     /// Vertex index of a landmark; throws std::out_of_range naming it when absent.
     int landmark(std::string_view name) const;
+    /// The landmark file this rig was read with ("" when its landmarks are inline or absent).
+    const std::string& landmarkFile() const { return landmark_file_; }
+
+    /// Lands every attachment on `mesh`: each point becomes its landmark's position (the mean of
+    /// its vertices) plus its offset times the scale, and every length of every channel
+    /// (fall-offs, ellipse axes, depths, strengths, reaches, ramps) is multiplied by the scale.
+    /// The scale is the distance between the two landmarks named by "scale_landmarks" on this
+    /// mesh over "reference_span" (1 when the rig gives none). Idempotent per rig: a placed rig
+    /// is placed again from its unplaced copy. Throws RigError naming a missing landmark.
+    void place(const Mesh& mesh);
+    /// Whether every attachment has been resolved (always true for a rig without attachments).
+    bool placed() const { return placed_; }
+    /// The scale the last place() used (1 before).
+    float placementScale() const { return scale_; }
+
+    /// The wrinkle layers (none when the rig has no "wrinkles").
+    const Wrinkles& wrinkles() const { return wrinkles_; }
+    /// Each layer's weight 0..1 for these activations (rig order): left, right, left, right...
+    /// Throws std::invalid_argument when `activations` does not hold one value per channel.
+    std::vector<float> wrinkleWeights(std::span<const float> activations) const;
+
+    /// How the rest of the head follows the face (no parts when the mesh is a face alone).
+    const SeamFollowers& followers() const { return followers_; }
 
     /// Checks every vertex reference against a mesh; throws RigError when one is out of range.
     void validateAgainst(const Mesh& mesh) const;
 
 private:
     std::vector<Channel> channels_;
+    SeamFollowers followers_;
+    Wrinkles wrinkles_;
     std::map<std::string, int> landmarks_;
+    std::map<std::string, std::vector<int>> landmark_sets_;
     std::string mesh_file_{"face.obj"};
+    std::string landmark_file_;
+    std::vector<std::string> scale_landmarks_;  ///< two landmark names, or none
+    float reference_span_{0.0f};
+    bool placed_{true};
+    float scale_{1.0f};
+    std::vector<Channel> unplaced_;  ///< the channels as read, for placing again
+
+    void readLandmarks(const nlohmann::json& landmarks, const std::string& origin, const std::string& field);
 };
 
 }  // namespace facsimile::face

@@ -15,10 +15,10 @@ enum class ViewPreset { Front, ThreeQuarter, Left, Right };
 std::optional<ViewPreset> parseViewPreset(std::string_view name);
 
 struct OrbitCamera {
-    glm::vec3 target{0.0f, -0.6f, 2.0f};  ///< the middle of the face, cm
+    glm::vec3 target{0.0f, 0.2f, -1.5f};  ///< between the face and the middle of the head, cm
     float yaw_degrees = 0.0f;             ///< 0 looks at the face; +90 from the subject's left
     float pitch_degrees = 0.0f;           ///< + looks from above
-    float distance = 40.0f;               ///< cm from the target
+    float distance = 64.0f;               ///< cm from the target: head and neck in a portrait
     float fov_degrees = 30.0f;
 
     static OrbitCamera preset(ViewPreset view);

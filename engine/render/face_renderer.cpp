@@ -48,6 +48,11 @@ in vec3 v_colour;
 in vec2 v_uv;
 in float v_heat;
 uniform sampler2D u_skin;
+uniform sampler2D u_wrinkles[2];
+uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
+uniform vec4 u_wrinkle_right[2];
+uniform float u_wrinkle_depth;    // cm of relief at weight 1
+uniform int u_wrinkle_count;      // textures in use: 0 (no creases), 1 or 2
 uniform int u_heat_map;
 uniform int u_flat_colour;
 uniform vec3 u_colour;
@@ -55,12 +60,46 @@ out vec4 frag_colour;
 vec3 heatRamp(float t) {
     return clamp(vec3(1.6 * t, 1.6 * t * (1.0 - t) * 2.0, 1.0 - 1.8 * t), 0.0, 1.0);
 }
+// Relief of the active creases at uv, in cm: each layer's height map (0.5 = flat) times its
+// weight on this side of the face, blended across the midline.
+float wrinkleHeight(vec2 uv) {
+    float side = smoothstep(0.49, 0.51, uv.x);
+    float h = 0.0;
+    for (int t = 0; t < 2; ++t) {
+        if (t >= u_wrinkle_count) break;
+        vec4 w = mix(u_wrinkle_right[t], u_wrinkle_left[t], side);
+        vec4 texel = t == 0 ? texture(u_wrinkles[0], uv) : texture(u_wrinkles[1], uv);
+        h += dot(texel - 0.5, w) * 2.0;
+    }
+    return h * u_wrinkle_depth;
+}
 void main() {
     if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
     vec3 albedo = v_uv.x >= 0.0 ? texture(u_skin, v_uv).rgb : v_colour;
     albedo = pow(albedo, vec3(2.2));
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
+    if (u_wrinkle_count > 0 && v_uv.x >= 0.0) {
+        // Bump mapping without tangents (surface gradient from screen-space derivatives): the
+        // height's gradient in uv, taken by central differences, is carried to the screen by
+        // dFdx/dFdy of uv, then to the surface by the derivatives of the position.
+        const float e = 1.0 / 512.0;
+        float h = wrinkleHeight(v_uv);
+        float dhdu = (wrinkleHeight(v_uv + vec2(e, 0.0)) - wrinkleHeight(v_uv - vec2(e, 0.0))) / (2.0 * e);
+        float dhdv = (wrinkleHeight(v_uv + vec2(0.0, e)) - wrinkleHeight(v_uv - vec2(0.0, e))) / (2.0 * e);
+        vec2 duv_dx = dFdx(v_uv), duv_dy = dFdy(v_uv);
+        float dhdx = dhdu * duv_dx.x + dhdv * duv_dx.y;
+        float dhdy = dhdu * duv_dy.x + dhdv * duv_dy.y;
+        vec3 dpdx = dFdx(v_position), dpdy = dFdy(v_position);
+        vec3 r1 = cross(dpdy, n), r2 = cross(n, dpdx);
+        float det = dot(dpdx, r1);
+        if (abs(det) > 1e-12) {
+            vec3 gradient = sign(det) * (dhdx * r1 + dhdy * r2);
+            n = normalize(abs(det) * n - gradient);
+        }
+        // The floor of a crease catches less light.
+        albedo *= 1.0 - clamp(-h / u_wrinkle_depth, 0.0, 1.0) * 0.28;
+    }
     vec3 view_dir = normalize(-v_position);
     vec3 key_dir = normalize(vec3(0.45, 0.55, 0.70));
     vec3 fill_dir = normalize(vec3(-0.6, 0.1, 0.5));
@@ -235,6 +274,8 @@ struct FaceRenderer::Gl {
     GLuint line_vao = 0, line_vbo = 0;
     GLuint background_vao = 0;
     GLuint skin_texture = 0;
+    GLuint wrinkle_textures[2] = {0, 0};
+    int wrinkle_count = 0;
     GLsizei index_count = 0;
 
     ~Gl() {
@@ -246,6 +287,7 @@ struct FaceRenderer::Gl {
         GLuint arrays[] = {face_vao, line_vao, background_vao};
         glDeleteVertexArrays(3, arrays);
         glDeleteTextures(1, &skin_texture);
+        glDeleteTextures(2, wrinkle_textures);
     }
 };
 
@@ -303,6 +345,23 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
 
+    // Wrinkle height maps: linear data, not colour; mipmapped so distant creases fade, not alias.
+    for (const auto& path : model.wrinkle_paths) {
+        Image map = readPng(path);
+        GLuint& texture = g.wrinkle_textures[g.wrinkle_count++];
+        glGenTextures(1, &texture);
+        glBindTexture(GL_TEXTURE_2D, texture);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, map.width, map.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                     map.rgba.data());
+        glGenerateMipmap(GL_TEXTURE_2D);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        if (g.wrinkle_count == 2) break;
+    }
+    wrinkle_weights_.assign(2 * model.rig.wrinkles().layers.size(), 0.0f);
+
     std::vector<glm::vec3> normals(n);
     face::computeNormals(mesh.positions, mesh.triangles, normals);
     setPose(mesh.positions, normals);
@@ -310,9 +369,15 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
 
 FaceRenderer::~FaceRenderer() = default;
 
-void FaceRenderer::setPose(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals) {
+void FaceRenderer::setPose(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals,
+                           std::span<const float> activations) {
     if (positions.size() != model_.mesh.vertexCount() || normals.size() != positions.size()) {
         throw std::invalid_argument("face renderer: the pose does not match the mesh");
+    }
+    if (activations.empty()) {
+        std::fill(wrinkle_weights_.begin(), wrinkle_weights_.end(), 0.0f);
+    } else {
+        wrinkle_weights_ = model_.rig.wrinkleWeights(activations);
     }
     positions_.assign(positions.begin(), positions.end());
     glBindBuffer(GL_ARRAY_BUFFER, gl_->position_vbo);
@@ -373,6 +438,26 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glUniform1i(glGetUniformLocation(g.face_program, "u_skin"), 0);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, g.skin_texture);
+    // Layer i is component i % 4 of texture i / 4 (the rig names both; the shipped rig keeps
+    // them in that order, and other orders are placed where they point).
+    float left[8] = {}, right[8] = {};
+    const auto& layers = model_.rig.wrinkles().layers;
+    for (std::size_t i = 0; i < layers.size(); ++i) {
+        const int slot = layers[i].texture * 4 + layers[i].component;
+        left[slot] += wrinkle_weights_[2 * i];
+        right[slot] += wrinkle_weights_[2 * i + 1];
+    }
+    const GLint samplers[2] = {1, 2};
+    glUniform1iv(glGetUniformLocation(g.face_program, "u_wrinkles"), 2, samplers);
+    glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_left"), 2, left);
+    glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_right"), 2, right);
+    glUniform1f(glGetUniformLocation(g.face_program, "u_wrinkle_depth"), model_.rig.wrinkles().depth);
+    glUniform1i(glGetUniformLocation(g.face_program, "u_wrinkle_count"), g.wrinkle_count);
+    for (int t = 0; t < 2; ++t) {
+        glActiveTexture(GL_TEXTURE1 + t);
+        glBindTexture(GL_TEXTURE_2D, g.wrinkle_textures[t]);
+    }
+    glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(g.face_vao);
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);

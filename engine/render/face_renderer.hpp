@@ -35,8 +35,10 @@ public:
     FaceRenderer(const FaceRenderer&) = delete;
     FaceRenderer& operator=(const FaceRenderer&) = delete;
 
-    /// Uploads deformed positions and normals (one per mesh vertex).
-    void setPose(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals);
+    /// Uploads deformed positions and normals (one per mesh vertex) and, when `activations` holds
+    /// one value per rig channel, the wrinkle weights they give; empty activations show no creases.
+    void setPose(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals,
+                 std::span<const float> activations = {});
     /// Draws into the currently bound framebuffer of `width` x `height` pixels.
     void draw(const OrbitCamera& camera, const RenderOptions& options, int width, int height);
 
@@ -49,6 +51,7 @@ private:
     std::unique_ptr<Gl> gl_;
     int heat_channel_ = -2;
     std::vector<glm::vec3> positions_;
+    std::vector<float> wrinkle_weights_;  ///< left, right per rig wrinkle layer
 };
 
 }  // namespace facsimile::render

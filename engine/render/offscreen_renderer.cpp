@@ -22,7 +22,7 @@ void OffscreenRenderer::draw(std::span<const float> activations, const OrbitCame
 void OffscreenRenderer::drawFrame(std::span<const float> activations, const OrbitCamera& camera,
                                   const RenderOptions& options, int width, int height) {
     model_.deform(activations, positions_, normals_);
-    renderer_.setPose(positions_, normals_);
+    renderer_.setPose(positions_, normals_, activations);
     target_.resize(width, height);
     target_.bind();
     renderer_.draw(camera, options, target_.width(), target_.height());
