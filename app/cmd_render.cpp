@@ -40,7 +40,7 @@ struct BatchLine {
     int line = 0;
 };
 
-std::string trim(const std::string& text) {
+std::string trimLine(const std::string& text) {
     auto first = text.find_first_not_of(" \t\r");
     if (first == std::string::npos) return {};
     return text.substr(first, text.find_last_not_of(" \t\r") - first + 1);
@@ -53,13 +53,13 @@ std::vector<BatchLine> readBatch(const std::string& path) {
     std::vector<BatchLine> lines;
     std::string text;
     for (int number = 1; std::getline(in, text); ++number) {
-        text = trim(text.substr(0, text.find('#')));
+        text = trimLine(text.substr(0, text.find('#')));
         if (text.empty()) continue;
         BatchLine line;
         line.line = number;
         if (auto equals = text.find('='); equals != std::string::npos) {
-            line.label = trim(text.substr(0, equals));
-            line.expression = trim(text.substr(equals + 1));
+            line.label = trimLine(text.substr(0, equals));
+            line.expression = trimLine(text.substr(equals + 1));
         } else {
             line.label = text;
             line.expression = text;
@@ -102,7 +102,7 @@ public:
     /// The expression (may be empty for neutral) plus any --muscles values on top.
     render::Image render(const std::string& expression) {
         std::vector<float> activations(session_.face.rig.channelCount(), 0.0f);
-        if (!trim(expression).empty()) {
+        if (!trimLine(expression).empty()) {
             facs::Evaluation result = session_.evaluate(session_.resolve(expression), !args_.no_rules, mixer_);
             for (const auto& au : result.uncalibrated) {
                 std::fprintf(stderr, "facsimile: note: AU %s is not calibrated in the library; it adds nothing\n",

@@ -9,6 +9,12 @@ option(FACSIMILE_UNITY_BUILD "Compile each target's sources in batches (unity bu
 option(FACSIMILE_PCH "Precompile the heavy third-party headers (doctest, nlohmann-json, asio, CLI11)" ON)
 set(CMAKE_UNITY_BUILD ${FACSIMILE_UNITY_BUILD})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+if(FACSIMILE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC exempts only the main file from -Wsubobject-linkage (a class holding a member of an
+  # anonymous-namespace type); in a unity build every source is an included file, so a .cpp's
+  # private Impl would warn. Non-unity builds keep the warning for headers.
+  add_compile_options(-Wno-subobject-linkage)
+endif()
 
 # facsimile_precompile(target header...): precompile these system headers for target.
 function(facsimile_precompile target)

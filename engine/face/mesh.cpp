@@ -32,7 +32,7 @@ std::vector<std::string_view> splitWords(std::string_view line) {
 
 // "'WORD' WHAT", built by appending: GCC 12 at -O3 falsely reports -Wrestrict on
 // "'" + std::string(word), a character string put in front of a temporary std::string.
-std::string quoted(std::string_view word, std::string_view what) {
+std::string quotedWord(std::string_view word, std::string_view what) {
     std::string text;
     text.reserve(word.size() + what.size() + 3);
     text += '\'';
@@ -46,7 +46,7 @@ float parseFloat(std::string_view word, const std::string& origin, std::size_t l
     float value = 0;
     auto [end, error] = std::from_chars(word.data(), word.data() + word.size(), value);
     if (error != std::errc() || end != word.data() + word.size() || !std::isfinite(value)) {
-        fail(origin, line, quoted(word, "is not a finite number"));
+        fail(origin, line, quotedWord(word, "is not a finite number"));
     }
     return value;
 }
@@ -55,7 +55,7 @@ long parseIndex(std::string_view word, const std::string& origin, std::size_t li
     long value = 0;
     auto [end, error] = std::from_chars(word.data(), word.data() + word.size(), value);
     if (error != std::errc() || end != word.data() + word.size()) {
-        fail(origin, line, quoted(word, "is not a vertex index"));
+        fail(origin, line, quotedWord(word, "is not a vertex index"));
     }
     return value;
 }

@@ -45,7 +45,7 @@ WireEvent errorEvent(WireError error, std::size_t bytes, std::string text, std::
     return event;
 }
 
-std::string quoted(std::string_view bytes) {
+std::string quote(std::string_view bytes) {
     return "'" + printable(bytes) + "'";
 }
 
@@ -162,7 +162,7 @@ void PacketAssembler::flushStray(std::vector<WireEvent>& events) {
     while (!stray_preview_.empty() && stray_preview_.back() == ' ') stray_preview_.pop_back();
     std::string reason =
         std::to_string(stray_bytes_) + " stray byte" + (stray_bytes_ == 1 ? "" : "s") +
-        " outside any packet: " + quoted(stray_preview_) + " (packets are enclosed in '{' and '}')";
+        " outside any packet: " + quote(stray_preview_) + " (packets are enclosed in '{' and '}')";
     events.push_back(errorEvent(WireError::StrayBytes, stray_bytes_, printable(stray_preview_),
                                 std::move(reason)));
     stray_bytes_ = 0;
@@ -171,8 +171,8 @@ void PacketAssembler::flushStray(std::vector<WireEvent>& events) {
 
 void PacketAssembler::reportUnterminated(std::vector<WireEvent>& events, bool at_end) {
     std::string reason =
-        at_end ? "the stream ended inside packet " + quoted(packet_)
-               : "packet " + quoted(packet_) + " was never closed: a new '{' began before its '}'";
+        at_end ? "the stream ended inside packet " + quote(packet_)
+               : "packet " + quote(packet_) + " was never closed: a new '{' began before its '}'";
     if (packet_bytes_ > kMaxPacketBytes)
         reason += " (and it was over the " + std::to_string(kMaxPacketBytes) + "-byte limit)";
     events.push_back(
@@ -186,7 +186,7 @@ void PacketAssembler::closePacket(std::vector<WireEvent>& events) {
     in_packet_ = false;
     if (packet_bytes_ > kMaxPacketBytes) {
         events.push_back(errorEvent(WireError::Oversized, packet_bytes_, printable(packet_),
-                                    "packet " + quoted(packet_) + " of " +
+                                    "packet " + quote(packet_) + " of " +
                                         std::to_string(packet_bytes_) + " bytes is over the " +
                                         std::to_string(kMaxPacketBytes) + "-byte limit; skipped"));
     } else {
@@ -213,7 +213,7 @@ WireEvent PacketAssembler::interpret(std::string packet) const {
                 return event;
             }
             return errorEvent(WireError::UnexpectedCode, 0, printable(packet),
-                              "control code " + quoted(body) +
+                              "control code " + quote(body) +
                                   " is not one a server sends (only -2, end of transmission)");
         }
         try {
@@ -224,14 +224,14 @@ WireEvent PacketAssembler::interpret(std::string packet) const {
             return event;
         } catch (const facs::NotationError& error) {
             return errorEvent(WireError::BadPacket, 0, printable(packet),
-                              "bad packet " + quoted(packet) + ": " + error.reason() + " (byte " +
+                              "bad packet " + quote(packet) + ": " + error.reason() + " (byte " +
                                   std::to_string(error.position()) + ")");
         }
     }
     // From a client: control codes only.
     if (!numeric)
         return errorEvent(WireError::BadPacket, 0, printable(packet),
-                          "packet " + quoted(packet) +
+                          "packet " + quote(packet) +
                               " is not a control code (a client sends only {1}, {-1}, {-3} "
                               "and {-4})");
     for (ControlCode code :
@@ -248,7 +248,7 @@ WireEvent PacketAssembler::interpret(std::string packet) const {
         return errorEvent(WireError::UnexpectedCode, 0, printable(packet),
                           "control code -2 (end of transmission) is the server's, not a client's");
     return errorEvent(WireError::UnexpectedCode, 0, printable(packet),
-                      "control code " + quoted(body) +
+                      "control code " + quote(body) +
                           " is not one a client sends (1 ack, -1 pause, -3 resume, -4 stop)");
 }
 
@@ -257,7 +257,7 @@ WireEvent PacketAssembler::interpretExtension(std::string packet, const std::str
     const bool hello = body.front() == '?';
     if (hello != (sender_ == Sender::Client))
         return errorEvent(WireError::UnexpectedCode, 0, printable(packet),
-                          "packet " + quoted(packet) + " is an extension packet " +
+                          "packet " + quote(packet) + " is an extension packet " +
                               (hello ? "only a client sends (a hello)" : "only a server sends"));
     try {
         WireEvent event;
@@ -267,7 +267,7 @@ WireEvent PacketAssembler::interpretExtension(std::string packet, const std::str
         return event;
     } catch (const facs::NotationError& error) {
         return errorEvent(WireError::BadPacket, 0, printable(packet),
-                          "bad extension packet " + quoted(packet) + ": " + error.reason());
+                          "bad extension packet " + quote(packet) + ": " + error.reason());
     }
 }
 

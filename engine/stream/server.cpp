@@ -42,7 +42,7 @@ constexpr auto kRefusalLinger = std::chrono::seconds(2);
 constexpr std::size_t kMaxLingeringRefusals = 64;
 
 /// The shortest text that reads back as `value`: "0.5", "60", "1e-300".
-std::string shortest(double value) {
+std::string shortestText(double value) {
     std::array<char, 32> buffer{};
     const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
     return error == std::errc() ? std::string(buffer.data(), end) : std::to_string(value);
@@ -67,16 +67,16 @@ std::vector<std::string> validate(const ServerSettings& settings) {
     if (settings.rate_hz && (!std::isfinite(*settings.rate_hz) ||
                              *settings.rate_hz < ServerSettings::kMinRateHz ||
                              *settings.rate_hz > ServerSettings::kMaxRateHz))
-        problems.push_back("--rate " + shortest(*settings.rate_hz) + " is outside [" +
-                           shortest(ServerSettings::kMinRateHz) + ", " +
-                           shortest(ServerSettings::kMaxRateHz) + "] packets per second");
+        problems.push_back("--rate " + shortestText(*settings.rate_hz) + " is outside [" +
+                           shortestText(ServerSettings::kMinRateHz) + ", " +
+                           shortestText(ServerSettings::kMaxRateHz) + "] packets per second");
     if (settings.max_clients < 1 || settings.max_clients > ServerSettings::kMaxClients)
         problems.push_back("--max-clients " + std::to_string(settings.max_clients) +
                            " is outside 1.." + std::to_string(ServerSettings::kMaxClients));
     if (!std::isfinite(settings.ack_timeout_seconds) || settings.ack_timeout_seconds < 0.0 ||
         settings.ack_timeout_seconds > ServerSettings::kMaxAckTimeoutSeconds)
-        problems.push_back("--ack-timeout " + shortest(settings.ack_timeout_seconds) +
-                           " is outside 0.." + shortest(ServerSettings::kMaxAckTimeoutSeconds) +
+        problems.push_back("--ack-timeout " + shortestText(settings.ack_timeout_seconds) +
+                           " is outside 0.." + shortestText(ServerSettings::kMaxAckTimeoutSeconds) +
                            " seconds (0 never times out)");
     if (settings.encoding.mode != StreamMode::Full)
         for (std::string& problem : validate(settings.encoding)) problems.push_back(problem);
@@ -468,7 +468,7 @@ class Session : public std::enable_shared_from_this<Session> {
             return;
         }
         close(ClientState::Disconnected,
-              "no acknowledgement for " + shortest(timeout) + " s while not paused (--ack-timeout); "
+              "no acknowledgement for " + shortestText(timeout) + " s while not paused (--ack-timeout); "
               "closing the connection " + progress());
     }
 

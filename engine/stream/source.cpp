@@ -19,13 +19,13 @@
 namespace facsimile::stream {
 namespace {
 
-bool isSpace(char c) {
+bool isScriptSpace(char c) {
     return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
 }
 
 std::string_view trim(std::string_view text) {
-    while (!text.empty() && isSpace(text.front())) text.remove_prefix(1);
-    while (!text.empty() && isSpace(text.back())) text.remove_suffix(1);
+    while (!text.empty() && isScriptSpace(text.front())) text.remove_prefix(1);
+    while (!text.empty() && isScriptSpace(text.back())) text.remove_suffix(1);
     return text;
 }
 

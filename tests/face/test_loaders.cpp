@@ -11,7 +11,7 @@ using namespace facsimile::face;
 
 namespace {
 
-std::string rigWith(const std::string& channel) {
+std::string rigWithChannel(const std::string& channel) {
     return R"({"format": "facsimile.rig", "version": 1, "channels": [)" + channel + "]}";
 }
 
@@ -22,7 +22,7 @@ const std::string kGoodLinear =
 }  // namespace
 
 TEST_CASE("a minimal rig parses") {
-    Rig rig = Rig::parse(rigWith(kGoodLinear), "test.json");
+    Rig rig = Rig::parse(rigWithChannel(kGoodLinear), "test.json");
     REQUIRE(rig.channelCount() == 1);
     CHECK(rig.channel(0).linear.strength == 1.0f);
     CHECK(rig.channelIndex("Left_Zygomatic_Major") == 0u);
@@ -38,7 +38,7 @@ TEST_CASE("bad rig JSON names the file and the field") {
     auto replace = [&](const std::string& from, const std::string& to) {
         std::string s = linear;
         s.replace(s.find(from), from.size(), to);
-        return rigWith(s);
+        return rigWithChannel(s);
     };
     Case cases[] = {
         {"{\"format\": \"facsimile.rig\", \"version\": 1, \"chan", "not valid JSON at byte"},
@@ -53,7 +53,7 @@ TEST_CASE("bad rig JSON names the file and the field") {
         {replace("\"strength\": 1", "\"strength\": -1"), "strength: must be greater than 0"},
         {replace("\"zone_degrees\": 30", "\"zone_degrees\": 120"), "zone_degrees: must be less than 90"},
         {replace(", \"strength\": 1", ""), "channels.Left_Zygomatic_Major.strength: is missing"},
-        {rigWith(kGoodLinear + "," + kGoodLinear), "channels.Left_Zygomatic_Major: the name is used twice"},
+        {rigWithChannel(kGoodLinear + "," + kGoodLinear), "channels.Left_Zygomatic_Major: the name is used twice"},
     };
     for (const auto& c : cases) {
         CAPTURE(c.text);

@@ -55,6 +55,7 @@ endif()
 
 # In the normal build (included from tests/CMakeLists.txt). replay_main.cpp is compiled once.
 add_library(facsimile_replay_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
+target_compile_definitions(facsimile_replay_main PRIVATE FACSIMILE_FUZZ_DATA_DIR="${FACSIMILE_DATA_DIR}")
 foreach(harness ${FUZZ_HARNESSES})
   add_executable(replay_${harness} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${harness}.cpp)
   target_link_libraries(replay_${harness} PRIVATE facsimile_replay_main facsimile_face facsimile_facs

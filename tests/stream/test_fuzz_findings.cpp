@@ -20,7 +20,7 @@ facs::ExpressionSet names() {
                                       "test expressions");
 }
 
-stream::StreamSource csv(const std::string& text) {
+stream::StreamSource parseCsv(const std::string& text) {
     std::istringstream input(text);
     return stream::parseOpenFaceCsv(input, "clip.csv");
 }
@@ -45,14 +45,18 @@ TEST_CASE("an OpenFace timestamp too far from the first frame is refused with it
     // The server turns frame times into timer deadlines; 1e300 s would overflow them (undefined
     // behaviour in the duration conversion), so the reader bounds them.
     const char* header = "timestamp, success, AU12_r\n";
-    CHECK_THROWS_WITH_AS(csv(std::string(header) + "0, 1, 2\n1e300, 1, 2\n"),
+    CHECK_THROWS_WITH_AS(parseCsv(std::string(header) + "0, 1, 2\n1e300, 1, 2\n"),
                          "clip.csv:3: timestamp 1e300 is more than 10000000 s after the first "
                          "frame's",
                          SourceError);
-    CHECK_THROWS_WITH_AS(csv(std::string(header) + "-1.7e308, 1, 2\n1.7e308, 1, 2\n"),
+    CHECK_THROWS_WITH_AS(parseCsv(std::string(header) + "-1.7e308, 1, 2\n1.7e308, 1, 2\n"),
                          doctest::Contains("clip.csv:3: timestamp 1.7e308 is more than"),
                          SourceError);
     // Up to the limit is a (long) clip like any other.
-    const stream::StreamSource source = csv(std::string(header) + "5, 1, 2\n10000005, 1, 2\n");
+    // Appended rather than `std::string(header) + "..."`: on that temporary GCC 12 reports a
+    // false -Warray-bounds once the test is inlined into a unity batch.
+    std::string clip = header;
+    clip += "5, 1, 2\n10000005, 1, 2\n";
+    const stream::StreamSource source = parseCsv(clip);
     CHECK(source.durationSeconds() == doctest::Approx(stream::kMaxSourceSeconds));
 }

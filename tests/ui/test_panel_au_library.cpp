@@ -10,19 +10,15 @@
 #include <fstream>
 
 #include "face/face_model.hpp"
+#include "shipped_face.hpp"
 #include "ui/imgui_harness.hpp"
 #include "ui/panel_au_library.hpp"
 #include "ui/suite_state.hpp"
 
 using namespace facsimile;
+using facsimile::test::shippedFace;
 
 namespace {
-
-const face::FaceModel& shippedFace() {
-    static const face::FaceModel model =
-        face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
-    return model;
-}
 
 // One folder per test case: ctest runs test cases of this file in parallel processes.
 struct TempDir {

@@ -3,19 +3,16 @@
 #include <doctest/doctest.h>
 
 #include "face/face_model.hpp"
+#include "shipped_face.hpp"
 #include "ui/imgui_harness.hpp"
 #include "ui/panel_composer.hpp"
 #include "ui/panel_inspector.hpp"
 #include "ui/suite_state.hpp"
 
 using namespace facsimile;
+using facsimile::test::shippedFace;
 
 namespace {
-
-const face::FaceModel& shippedFace() {
-    static const face::FaceModel model = face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
-    return model;
-}
 
 ui::SuiteState stateWithLibrary() {
     ui::SuiteState state(shippedFace(), facs::ShippedData::load());

@@ -4,20 +4,13 @@
 #include <doctest/doctest.h>
 
 #include "face/face_model.hpp"
+#include "shipped_face.hpp"
 #include "ui/muscles_driver.hpp"
 #include "ui/panel_muscles.hpp"
 #include "ui/suite_state.hpp"
 
 using namespace facsimile;
-
-namespace {
-
-const face::FaceModel& shippedFace() {
-    static const face::FaceModel model = face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
-    return model;
-}
-
-}  // namespace
+using facsimile::test::shippedFace;
 
 TEST_CASE("clicking a muscle slider sets it and, with the symmetry lock, its mirror") {
     test::ImGuiHarness ui(ImVec2(420, 800));

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "face/face_model.hpp"
+#include "shipped_face.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 #include "ui/imgui_harness.hpp"
@@ -18,15 +19,10 @@
 #include "ui/suite_state.hpp"
 
 using namespace facsimile;
+using facsimile::test::shippedFace;
 using stream::ConnectionState;
 
 namespace {
-
-const face::FaceModel& shippedFace() {
-    static const face::FaceModel model =
-        face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
-    return model;
-}
 
 /// Updates the session (as the suite does each frame) until `done` holds or 10 s pass.
 bool updateUntil(ui::StreamSession& session, ui::SuiteState& state,

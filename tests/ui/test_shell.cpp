@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include "face/face_model.hpp"
+#include "shipped_face.hpp"
 #include "ui/muscles_driver.hpp"
 #include "ui/panel_au_library.hpp"
 #include "ui/panel_muscles.hpp"
@@ -11,13 +12,9 @@
 #include "ui/suite_state.hpp"
 
 using namespace facsimile;
+using facsimile::test::shippedFace;
 
 namespace {
-
-const face::FaceModel& shippedFace() {
-    static const face::FaceModel model = face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
-    return model;
-}
 
 // Runs frames of the whole shell (it lays out its own windows, so no harness window).
 void shellFrames(ui::Shell& shell, int count = 2) {
