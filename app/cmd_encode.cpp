@@ -155,7 +155,9 @@ void runEncode(const EncodeArguments& args) {
                            " is outside 0..1000 bytes per packet");
     const int step_hundredths = parseStepHundredths(args.step);
     std::vector<double> tolerances = parseTolerances(args.tolerances);
-    if (mode != stream::StreamMode::Keyframes) tolerances.resize(1);
+    // erase, not resize(1) (the list is never empty): GCC 12 at -O3 falsely reports -Warray-bounds.
+    if (mode != stream::StreamMode::Keyframes)
+        tolerances.erase(tolerances.begin() + 1, tolerances.end());
 
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;

@@ -136,7 +136,7 @@ void printSummary(const stream::PlayerSnapshot& s, const stream::PlayerSettings&
         }
         const double bps = row.bandwidthBitsPerSecond();
         std::printf("  %-24s %-10s %5zu %6.1f %12.6f %13.4f %10.1f %11.6f\n",
-                    row.expression.size() > 24 ? (row.expression.substr(0, 21) + "...").c_str()
+                    row.expression.size() > 24 ? row.expression.substr(0, 21).append("...").c_str()
                                                : row.expression.c_str(),
                     row.name.c_str(), row.played, row.bytesPerPacket(), row.meanReceiveSeconds(),
                     row.meanPlaybackSeconds(), bps,

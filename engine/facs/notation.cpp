@@ -254,7 +254,12 @@ std::string formatFacs(const Expression& expression) {
 }
 
 std::string formatPacket(const Expression& expression) {
-    return "{" + join(expression, ',') + "}";
+    // Appended, not "{" + join(...): GCC 12 at -O3 reports a false -Wstringop-overflow on a
+    // character string put in front of a temporary std::string.
+    std::string packet = "{";
+    packet += join(expression, ',');
+    packet += '}';
+    return packet;
 }
 
 }  // namespace facsimile::facs

@@ -138,8 +138,10 @@ std::string acceptPacket(StreamMode mode, std::optional<double> base_seconds) {
 
 std::string timedPacket(double seconds, const std::vector<facs::AuActivation>& aus) {
     std::string text = "{@" + formatMilliseconds(seconds);
-    for (const facs::AuActivation& unit : aus)
-        text += "," + hundredthsToken(unit.au, unit.side, toHundredths(unit.intensity));
+    for (const facs::AuActivation& unit : aus) {
+        text += ',';  // not "," + token: a false -Wstringop-overflow from GCC 12 at -O3
+        text += hundredthsToken(unit.au, unit.side, toHundredths(unit.intensity));
+    }
     return text + "}";
 }
 
