@@ -19,6 +19,7 @@ deps:
 
 $(BUILD_DIR)/CMakeCache.txt: Makefile
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(TEAM_FLAGS) $(CMAKE_FLAGS)
+	@touch $@
 
 configure: deps $(BUILD_DIR)/CMakeCache.txt
 
@@ -58,6 +59,7 @@ SANITIZER_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_
 
 $(ASAN_DIR)/CMakeCache.txt: Makefile
 	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address $(TEAM_FLAGS)
+	@touch $@
 
 test-asan: deps $(ASAN_DIR)/CMakeCache.txt
 	cmake --build $(ASAN_DIR) -j $(JOBS)
@@ -73,6 +75,7 @@ TSAN_DIR ?= build-tsan
 
 $(TSAN_DIR)/CMakeCache.txt: Makefile
 	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread $(TEAM_FLAGS)
+	@touch $@
 
 test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	cmake --build $(TSAN_DIR) --target test_stream -j $(JOBS)
@@ -85,6 +88,7 @@ RELEASE_DIR ?= build-release
 
 $(RELEASE_DIR)/CMakeCache.txt: Makefile
 	cmake -S . -B $(RELEASE_DIR) -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF $(TEAM_FLAGS)
+	@touch $@
 
 package: deps $(RELEASE_DIR)/CMakeCache.txt
 	cmake --build $(RELEASE_DIR) -j $(JOBS)
