@@ -33,7 +33,10 @@ if(FACSIMILE_SANITIZE)
   if(FACSIMILE_SANITIZE STREQUAL "address")
     set(SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all)
   endif()
-  add_compile_options(${SANITIZER_FLAGS} -fno-omit-frame-pointer)
+  # -O1 -g1 whatever the build type: the checks and the tests are the same, reports still name
+  # file and line (line tables), and the build takes well under half the time of -O2 -g
+  # (docs/reliability.md, "Compile time").
+  add_compile_options(${SANITIZER_FLAGS} -fno-omit-frame-pointer -O1 -g1)
   add_link_options(${SANITIZER_FLAGS})
   if(FACSIMILE_SANITIZE STREQUAL "thread")
     # ThreadSanitizer does not model std::atomic_thread_fence (GCC warns, -Werror fails). asio's
