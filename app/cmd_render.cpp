@@ -28,6 +28,7 @@ struct RenderArguments {
     bool no_rules = false;
     std::string size = "1024x768";
     std::string view = "front";
+    double zoom = 1.0;
     std::string heat;
     bool wireframe = false;
     bool overlay = false;
@@ -87,6 +88,10 @@ public:
         auto view = render::parseViewPreset(args.view);
         if (!view) throw CommandError("--view '" + args.view + "': expected front, three-quarter, left or right");
         camera_ = render::OrbitCamera::preset(*view);
+        if (!(args.zoom >= 0.5 && args.zoom <= 4.0)) {
+            throw CommandError("--zoom " + std::to_string(args.zoom) + ": expected 0.5 to 4 (1 frames head and neck)");
+        }
+        camera_.zoom(static_cast<float>(1.0 / args.zoom));
         mixer_ = parseMixerOption(args.mixer);
         options_.wireframe = args.wireframe;
         options_.muscle_overlay = args.overlay;
@@ -188,6 +193,8 @@ void addRenderCommand(CLI::App& app) {
     command->add_flag("--no-rules", args->no_rules, "skip the co-occurrence rules");
     command->add_option("--size", args->size, "image size WIDTHxHEIGHT")->capture_default_str();
     command->add_option("--view", args->view, "front, three-quarter, left or right")->capture_default_str();
+    command->add_option("--zoom", args->zoom, "closer than the portrait framing by this factor (2 fills the image with the face)")
+        ->capture_default_str();
     command->add_flag("--wireframe", args->wireframe, "draw the mesh edges over the face");
     command->add_flag("--overlay", args->overlay, "draw the muscles: lines, ellipses, sheets and the jaw pivot");
     command->add_option("--heat", args->heat, "tint the face by one channel's influence");

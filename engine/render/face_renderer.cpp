@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -21,6 +22,7 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_colour;
 layout(location = 3) in vec2 a_uv;
 layout(location = 4) in float a_heat;
+layout(location = 5) in float a_textured;
 uniform mat4 u_view;
 uniform mat4 u_projection;
 out vec3 v_position;
@@ -28,7 +30,9 @@ out vec3 v_normal;
 out vec3 v_colour;
 out vec2 v_uv;
 out float v_heat;
+out float v_textured;
 void main() {
+    v_textured = a_textured;
     vec4 view_position = u_view * vec4(a_position, 1.0);
     v_position = view_position.xyz;
     v_normal = mat3(u_view) * a_normal;
@@ -47,6 +51,7 @@ in vec3 v_normal;
 in vec3 v_colour;
 in vec2 v_uv;
 in float v_heat;
+in float v_textured;
 uniform sampler2D u_skin;
 uniform sampler2D u_wrinkles[2];
 uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
@@ -75,11 +80,12 @@ float wrinkleHeight(vec2 uv) {
 }
 void main() {
     if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
-    vec3 albedo = v_uv.x >= 0.0 ? texture(u_skin, v_uv).rgb : v_colour;
+    // Textured skin blends into vertex-coloured parts across the triangles that join them.
+    vec3 albedo = mix(v_colour, texture(u_skin, v_uv).rgb, clamp(v_textured, 0.0, 1.0));
     albedo = pow(albedo, vec3(2.2));
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
-    if (u_wrinkle_count > 0 && v_uv.x >= 0.0) {
+    if (u_wrinkle_count > 0 && v_textured > 0.999) {
         // Bump mapping without tangents (surface gradient from screen-space derivatives): the
         // height's gradient in uv, taken by central differences, is carried to the screen by
         // dFdx/dFdy of uv, then to the surface by the derivatives of the position.
@@ -271,6 +277,7 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
 struct FaceRenderer::Gl {
     GLuint face_program = 0, line_program = 0, background_program = 0;
     GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0, ebo = 0;
+    GLuint textured_vbo = 0;
     GLuint line_vao = 0, line_vbo = 0;
     GLuint background_vao = 0;
     GLuint skin_texture = 0;
@@ -282,8 +289,8 @@ struct FaceRenderer::Gl {
         glDeleteProgram(face_program);
         glDeleteProgram(line_program);
         glDeleteProgram(background_program);
-        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo, heat_vbo, ebo, line_vbo};
-        glDeleteBuffers(7, buffers);
+        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo, heat_vbo, ebo, line_vbo, textured_vbo};
+        glDeleteBuffers(8, buffers);
         GLuint arrays[] = {face_vao, line_vao, background_vao};
         glDeleteVertexArrays(3, arrays);
         glDeleteTextures(1, &skin_texture);
@@ -312,7 +319,32 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
     attribute(g.position_vbo, 0, 3, mesh.positions.data(), n * sizeof(glm::vec3), GL_DYNAMIC_DRAW);
     attribute(g.normal_vbo, 1, 3, nullptr, n * sizeof(glm::vec3), GL_DYNAMIC_DRAW);
     attribute(g.colour_vbo, 2, 3, mesh.colours.data(), n * sizeof(glm::vec3), GL_STATIC_DRAW);
-    attribute(g.uv_vbo, 3, 2, mesh.uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
+    // An untextured vertex takes the coordinates of the nearest textured one, so a triangle joining
+    // the two samples the skin near its edge rather than sweeping across the whole texture.
+    std::vector<glm::vec2> uvs = mesh.uvs;
+    std::vector<float> textured(n, 0.0f);
+    std::vector<std::size_t> textured_ids;
+    for (std::size_t v = 0; v < n; ++v) {
+        if (mesh.uvs[v].x >= 0.0f) {
+            textured[v] = 1.0f;
+            textured_ids.push_back(v);
+        }
+    }
+    for (std::size_t v = 0; v < n && !textured_ids.empty(); ++v) {
+        if (textured[v] > 0.0f) continue;
+        std::size_t nearest = textured_ids.front();
+        float best = std::numeric_limits<float>::infinity();
+        for (std::size_t t : textured_ids) {
+            const float d = glm::distance(mesh.positions[v], mesh.positions[t]);
+            if (d < best) {
+                best = d;
+                nearest = t;
+            }
+        }
+        uvs[v] = mesh.uvs[nearest];
+    }
+    attribute(g.uv_vbo, 3, 2, uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
+    attribute(g.textured_vbo, 5, 1, textured.data(), n * sizeof(float), GL_STATIC_DRAW);
     attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
