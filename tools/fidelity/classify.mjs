@@ -7,13 +7,10 @@
 //
 // Usage: node tools/fidelity/classify.mjs [--modules DIR] [--min-confidence X] IMAGE.png...
 
-import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
 
-const scriptDir = path.dirname(fileURLToPath(import.meta.url));
-const repoRoot = path.resolve(scriptDir, '..', '..');
+import { defaultModulesDir, requireFrom } from './packages.mjs';
 
 // Low enough that a face the detector doubts is still classified; its score says how much it
 // doubted (photographs of people score above 0.9).
@@ -31,7 +28,7 @@ function usage(message) {
 
 function parseArgs(argv) {
   const options = {
-    modules: process.env.FIDELITY_MODULES || path.join(repoRoot, 'build', 'fidelity', 'node_modules'),
+    modules: defaultModulesDir,
     minConfidence: defaultMinConfidence,
     files: [],
   };
@@ -53,16 +50,9 @@ function parseArgs(argv) {
 }
 
 function loadPackages(modulesDir) {
-  const faceApiDir = path.join(modulesDir, '@vladmandic', 'face-api');
-  if (!fs.existsSync(faceApiDir)) {
-    console.error(`classify.mjs: the classifier's packages are not installed in ${modulesDir}`);
-    console.error('  install them with `make fidelity` (or tools/fidelity/run.sh), or point --modules /');
-    console.error('  FIDELITY_MODULES at a node_modules folder installed from tools/fidelity/package.json');
-    process.exit(2);
-  }
-  // Resolve as if from a file inside the modules folder's parent, so every package and the
-  // wasm binary come from that one node_modules.
-  const require = createRequire(path.join(modulesDir, '..', 'resolve-from-here.js'));
+  const require = requireFrom(modulesDir, '@vladmandic/face-api', 'classify.mjs');
+  requireFrom(modulesDir, 'pngjs', 'classify.mjs');
+  const faceApiDir = path.dirname(require.resolve('@vladmandic/face-api/package.json'));
   const faceapi = require(path.join(faceApiDir, 'dist', 'face-api.node-wasm.js'));
   const { PNG } = require('pngjs');
   return { faceapi, PNG, modelDir: path.join(faceApiDir, 'model') };
@@ -114,7 +104,7 @@ async function main() {
   for (const file of options.files) {
     if (!fs.existsSync(file)) usage(`no such image '${file}'`);
   }
-  const { faceapi, PNG, modelDir } = loadPackages(path.resolve(options.modules));
+  const { faceapi, PNG, modelDir } = loadPackages(options.modules);
   await faceapi.tf.setBackend('wasm');
   await faceapi.tf.ready();
   await faceapi.nets.ssdMobilenetv1.loadFromDisk(modelDir);
