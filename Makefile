@@ -6,7 +6,7 @@ BUILD_TYPE ?= RelWithDebInfo
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test test-asan test-tsan fuzz clean format
+.PHONY: all deps configure build run test test-asan test-tsan fuzz fidelity clean format
 
 all: build
 
@@ -83,6 +83,11 @@ $(FUZZ_DIR)/CMakeCache.txt:
 fuzz: deps $(FUZZ_DIR)/CMakeCache.txt
 	cmake --build $(FUZZ_DIR) -j $(JOBS)
 	tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
+
+# Issue #11's measurement: what a classifier of real faces (face-api.js, npm packages installed
+# into $(BUILD_DIR)/fidelity) reads in the renders; writes docs/fidelity.md. Not part of `make test`.
+fidelity: build
+	BUILD_DIR=$(BUILD_DIR) tools/fidelity/run.sh
 
 format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i

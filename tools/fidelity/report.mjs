@@ -1,0 +1,264 @@
+#!/usr/bin/env node
+// The steps of make fidelity (tools/fidelity/run.sh) that are not rendering or classifying:
+//   stimuli  --data-dir D --out-dir W          W/expressions.txt and W/single_aus.txt for render --batch
+//   labels   --classified F --out-dir W        W/sheet_<view>.txt: the expressions labelled with what was read
+//   stack    --modules M -o OUT A.png B.png...  the contact sheets one under another
+//   markdown --classified F --data-dir D --renders R --meta META.json -o docs/fidelity.md
+// Images are matched to stimuli by the names render --batch gives them (NN_LABEL.png).
+
+import fs from 'node:fs';
+import path from 'node:path';
+
+import { defaultModulesDir, requireFrom } from './packages.mjs';
+
+const tool = 'report.mjs';
+
+// The basic expressions by their names in data/expressions.json, and the face-api.js label a
+// person showing each would be read as.
+const expectedLabel = {
+  neutral: 'neutral',
+  happiness: 'happy',
+  sadness: 'sad',
+  anger: 'angry',
+  fear: 'fearful',
+  disgust: 'disgusted',
+  surprise: 'surprised',
+};
+const views = ['front', 'three-quarter'];
+const detectorGoal = 0.8;
+
+function fail(message) {
+  console.error(`${tool}: ${message}`);
+  process.exit(1);
+}
+
+function parseArgs(argv) {
+  const options = { files: [] };
+  for (let i = 0; i < argv.length; ++i) {
+    const arg = argv[i];
+    if (arg === '-o' || arg.startsWith('--')) {
+      if (i + 1 >= argv.length) fail(`${arg} needs a value`);
+      options[arg === '-o' ? 'output' : arg.slice(2)] = argv[++i];
+    } else options.files.push(arg);
+  }
+  return options;
+}
+
+function need(options, name) {
+  if (!options[name]) fail(`--${name} is missing`);
+  return options[name];
+}
+
+function readJson(file) {
+  try {
+    return JSON.parse(fs.readFileSync(file, 'utf8'));
+  } catch (error) {
+    fail(`cannot read ${file}: ${error.message}`);
+  }
+}
+
+/// The neutral face and the six basic expressions in data/expressions.json's order, with their AUs.
+function basicExpressions(dataDir) {
+  const file = path.join(dataDir, 'expressions.json');
+  const defined = readJson(file).expressions || {};
+  for (const name of Object.keys(expectedLabel)) {
+    if (!(name in defined)) fail(`${file} has no expression '${name}'; make fidelity measures all seven`);
+  }
+  return Object.keys(defined)
+    .filter((name) => name in expectedLabel)
+    .map((name) => ({ name, aus: defined[name] }));
+}
+
+/// Every single AU the library calibrates (combination keys such as "1+2" left out), in code order.
+function calibratedAus(dataDir) {
+  const library = readJson(path.join(dataDir, 'au_library.json'));
+  const catalogue = readJson(path.join(dataDir, 'facs', 'au_catalogue.json'));
+  return Object.keys(library.units || {})
+    .filter((key) => /^[0-9]+$/.test(key))
+    .sort((a, b) => Number(a) - Number(b))
+    .map((code) => ({ code, name: catalogue.units?.[code]?.name ?? '' }));
+}
+
+// The same stem render --batch gives a stimulus (app/cmd_render.cpp fileStem).
+function batchImageName(label, index) {
+  return `${String(index + 1).padStart(2, '0')}_${label.replace(/[^A-Za-z0-9]/g, '_').slice(0, 48)}.png`;
+}
+
+function writeStimuli(options) {
+  const dataDir = need(options, 'data-dir');
+  const outDir = need(options, 'out-dir');
+  fs.mkdirSync(outDir, { recursive: true });
+  const header = '# Written by tools/fidelity/report.mjs for make fidelity.\n';
+  const expressions = basicExpressions(dataDir).map((e) => `${e.name} = ${e.name}`);
+  fs.writeFileSync(path.join(outDir, 'expressions.txt'), header + expressions.join('\n') + '\n');
+  const aus = calibratedAus(dataDir).map((au) => `AU${au.code} = ${au.code}`);
+  if (aus.length === 0) fail(`${path.join(dataDir, 'au_library.json')} calibrates no single AU`);
+  fs.writeFileSync(path.join(outDir, 'single_aus.txt'), header + aus.join('\n') + '\n');
+}
+
+/// The classifier's lines keyed by image path relative to `rendersDir`.
+function readClassified(file, rendersDir) {
+  const results = new Map();
+  for (const line of fs.readFileSync(file, 'utf8').split('\n')) {
+    if (!line.trim()) continue;
+    const result = JSON.parse(line);
+    results.set(path.relative(rendersDir, path.resolve(result.file)), result);
+  }
+  return results;
+}
+
+function lookup(results, view, label, index) {
+  const key = path.join(view, batchImageName(label, index));
+  const result = results.get(key);
+  if (!result) fail(`no classification for ${key}; did render --batch name its images differently?`);
+  return result;
+}
+
+const fixed = (x, digits = 2) => x.toFixed(digits);
+
+function reading(result) {
+  return result.detected ? `${result.top} ${fixed(result.top_prob)}` : 'no face';
+}
+
+function writeSheetLabels(options) {
+  const outDir = need(options, 'out-dir');
+  const renders = need(options, 'renders');
+  const results = readClassified(need(options, 'classified'), renders);
+  const expressions = basicExpressions(need(options, 'data-dir'));
+  for (const view of views) {
+    const lines = expressions.map((e, i) => `${e.name}: ${reading(lookup(results, view, e.name, i))} = ${e.name}`);
+    fs.writeFileSync(path.join(outDir, `sheet_${view}.txt`), lines.join('\n') + '\n');
+  }
+}
+
+function stackSheets(options) {
+  const output = need(options, 'output');
+  if (options.files.length === 0) fail('stack: no images given');
+  const require = requireFrom(options.modules || defaultModulesDir, 'pngjs', tool);
+  const { PNG } = require('pngjs');
+  const sheets = options.files.map((file) => PNG.sync.read(fs.readFileSync(file)));
+  const width = Math.max(...sheets.map((s) => s.width));
+  const height = sheets.reduce((sum, s) => sum + s.height, 0);
+  const out = new PNG({ width, height });
+  // The sheets' own background colour (their top-left pixel) fills any width they lack.
+  for (let i = 0; i < width * height; ++i) sheets[0].data.copy(out.data, i * 4, 0, 4);
+  let top = 0;
+  for (const sheet of sheets) {
+    for (let y = 0; y < sheet.height; ++y) {
+      sheet.data.copy(out.data, ((top + y) * width) * 4, y * sheet.width * 4, (y + 1) * sheet.width * 4);
+    }
+    top += sheet.height;
+  }
+  fs.writeFileSync(output, PNG.sync.write(out));
+}
+
+function verdict(result, expected) {
+  if (!result.detected) return 'FAIL (no face)';
+  const reasons = [];
+  if (result.top !== expected) reasons.push(`reads ${result.top}`);
+  if (result.score < detectorGoal) reasons.push(`detector < ${detectorGoal}`);
+  return reasons.length === 0 ? 'PASS' : `FAIL (${reasons.join(', ')})`;
+}
+
+function expressionTable(results, expressions, view) {
+  const rows = [
+    '| expression | AUs | expected | reads as | p(expected) | detector | result |',
+    '|---|---|---|---|---|---|---|',
+  ];
+  const outcome = { readsAsItself: 0, neutralReadsNeutral: false, scores: [] };
+  expressions.forEach((e, i) => {
+    const result = lookup(results, view, e.name, i);
+    const expected = expectedLabel[e.name];
+    const pExpected = result.detected ? fixed(result.expressions[expected] ?? 0) : '-';
+    rows.push(
+      `| ${e.name} | ${e.aus || '-'} | ${expected} | ${reading(result)} | ${pExpected} | ` +
+        `${fixed(result.score)} | ${verdict(result, expected)} |`,
+    );
+    const readsAsItself = result.detected && result.top === expected;
+    if (e.name === 'neutral') outcome.neutralReadsNeutral = readsAsItself;
+    else if (readsAsItself) outcome.readsAsItself += 1;
+    outcome.scores.push({ score: result.score, image: `${e.name} (${view})` });
+  });
+  return { table: rows.join('\n'), outcome };
+}
+
+function writeMarkdown(options) {
+  const output = need(options, 'output');
+  const dataDir = need(options, 'data-dir');
+  const renders = need(options, 'renders');
+  const meta = readJson(need(options, 'meta'));
+  const results = readClassified(need(options, 'classified'), renders);
+  const expressions = basicExpressions(dataDir);
+  const aus = calibratedAus(dataDir);
+
+  const front = expressionTable(results, expressions, 'front');
+  const threeQuarter = expressionTable(results, expressions, 'three-quarter');
+  const expressionScores = [...front.outcome.scores, ...threeQuarter.outcome.scores];
+  const auRows = aus.map((au, i) => {
+    const result = lookup(results, 'aus', `AU${au.code}`, i);
+    return { au, result };
+  });
+  const lowest = (scores) => scores.reduce((a, b) => (b.score < a.score ? b : a));
+  const lowestExpression = lowest(expressionScores);
+  const lowestAu = lowest(auRows.map(({ au, result }) => ({ score: result.score, image: `AU ${au.code}` })));
+  const basicCount = expressions.length - 1;
+  const goalMet =
+    front.outcome.readsAsItself === basicCount &&
+    front.outcome.neutralReadsNeutral &&
+    threeQuarter.outcome.readsAsItself >= basicCount - 1 &&
+    lowestExpression.score >= detectorGoal &&
+    lowestAu.score >= detectorGoal;
+  const summary =
+    `Front: ${front.outcome.readsAsItself}/${basicCount} read as themselves, neutral ` +
+    `${front.outcome.neutralReadsNeutral ? 'reads' : 'does not read'} as neutral. ` +
+    `Three-quarter: ${threeQuarter.outcome.readsAsItself}/${basicCount}. ` +
+    `Lowest detector score: ${fixed(lowestExpression.score)} over the expressions (${lowestExpression.image}), ` +
+    `${fixed(lowestAu.score)} over the single AUs (${lowestAu.image}). ` +
+    `Goal ${goalMet ? 'met' : 'not met'}.`;
+
+  const text = `# Expression fidelity: what a model of real faces reads in the face
+
+Issue #11's measurement. Each basic expression and the neutral face are rendered at
+${meta.size} in the front and three-quarter views and read by face-api.js
+(\`@vladmandic/face-api\` ${meta.face_api}, MIT; an SSD face detector, 68 landmarks and a 7-way
+expression net trained on photographs of people, never on this face). Every calibrated AU is
+rendered alone at E (front view). "reads as" is the classifier's top label and its probability;
+"detector" is the face detector's score (photographs of people score above 0.9; detection
+threshold ${meta.min_confidence}, so a face it doubts is still read). Regenerate with the command below.
+
+- Date: ${meta.date}
+- Commit: \`${meta.commit}\`${meta.dirty ? ' with uncommitted changes' : ''}
+- Command: \`${meta.command}\`${meta.other_binary ? ' (with FACSIMILE_BIN naming a binary built elsewhere)' : ''}
+- Time: ${meta.seconds} s (renders and classification, npm install excluded)
+
+**Goal** (issue #11): in the front view all six read as themselves and neutral as neutral; at
+least 5 of 6 in the three-quarter view; the detector's score at least ${detectorGoal} on every one.
+A row passes when it reads as itself and its detector score reaches ${detectorGoal}.
+
+**Summary:** ${summary}
+
+## Front view
+
+${front.table}
+
+## Three-quarter view
+
+${threeQuarter.table}
+
+![The neutral face and the basic expressions, front (top) and three-quarter (bottom), each labelled with what face-api.js reads](images/fidelity_contact_sheet.png)
+
+## Single AUs at E (front view)
+
+| AU | name | detector | reads as |
+|---|---|---|---|
+${auRows.map(({ au, result }) => `| ${au.code} | ${au.name} | ${fixed(result.score)} | ${reading(result)} |`).join('\n')}
+`;
+  fs.writeFileSync(output, text);
+  console.log(summary);
+}
+
+const [step, ...rest] = process.argv.slice(2);
+const options = parseArgs(rest);
+const steps = { stimuli: writeStimuli, labels: writeSheetLabels, stack: stackSheets, markdown: writeMarkdown };
+if (!steps[step]) fail(`the first argument is a step: ${Object.keys(steps).join(', ')} (got '${step ?? ''}')`);
+steps[step](options);
