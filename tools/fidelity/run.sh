@@ -4,7 +4,8 @@
 # docs/images/fidelity_contact_sheet.png (tools/fidelity/README.md).
 #
 # Environment: BUILD_DIR (default build), FACSIMILE_BIN (default $BUILD_DIR/app/facsimile),
-# FACSIMILE_DATA_DIR (the data the binary reads; default this repo's data/).
+# FACSIMILE_DATA_DIR (the data to measure; default this repo's data/, which the binary is made
+# to read too, so the report's lists of AUs and expressions are the ones rendered).
 # Exits 0 when the measurement ran, whether or not the goal was met.
 set -euo pipefail
 
@@ -28,6 +29,7 @@ node_major=$(node -p 'process.versions.node.split(".")[0]')
 [ "$node_major" -ge 18 ] || die "node $(node --version) is too old; the classifier needs node 18 or newer"
 [ -x "$binary" ] || die "no facsimile binary at $binary: run make build, or set FACSIMILE_BIN"
 [ -f "$data_dir/au_library.json" ] || die "no au_library.json in $data_dir (FACSIMILE_DATA_DIR)"
+export FACSIMILE_DATA_DIR=$data_dir
 
 # The packages, at the exact versions of package.json and package-lock.json, into the build
 # folder; installed again only when a version differs or the lockfile changed.
