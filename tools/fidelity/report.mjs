@@ -177,7 +177,7 @@ function expressionTable(results, expressions, view) {
     const readsAsItself = result.detected && result.top === expected;
     if (e.name === 'neutral') outcome.neutralReadsNeutral = readsAsItself;
     else if (readsAsItself) outcome.readsAsItself += 1;
-    outcome.scores.push({ score: result.score, image: `${e.name} (${view})` });
+    outcome.scores.push({ score: result.score, image: `${e.name}, ${view}` });
   });
   return { table: rows.join('\n'), outcome };
 }
@@ -200,7 +200,7 @@ function writeMarkdown(options) {
   });
   const lowest = (scores) => scores.reduce((a, b) => (b.score < a.score ? b : a));
   const lowestExpression = lowest(expressionScores);
-  const lowestAu = lowest(auRows.map(({ au, result }) => ({ score: result.score, image: `AU ${au.code}` })));
+  const lowestAu = lowest(auRows.map(({ au, result }) => ({ score: result.score, image: au.code })));
   const basicCount = expressions.length - 1;
   const goalMet =
     front.outcome.readsAsItself === basicCount &&
@@ -209,11 +209,11 @@ function writeMarkdown(options) {
     lowestExpression.score >= detectorGoal &&
     lowestAu.score >= detectorGoal;
   const summary =
-    `Front: ${front.outcome.readsAsItself}/${basicCount} read as themselves, neutral ` +
-    `${front.outcome.neutralReadsNeutral ? 'reads' : 'does not read'} as neutral. ` +
-    `Three-quarter: ${threeQuarter.outcome.readsAsItself}/${basicCount}. ` +
-    `Lowest detector score: ${fixed(lowestExpression.score)} over the expressions (${lowestExpression.image}), ` +
-    `${fixed(lowestAu.score)} over the single AUs (${lowestAu.image}). ` +
+    `Front: ${front.outcome.readsAsItself}/${basicCount} read as themselves (goal ${basicCount}/${basicCount}), ` +
+    `neutral ${front.outcome.neutralReadsNeutral ? 'reads' : 'does not read'} as neutral. ` +
+    `Three-quarter: ${threeQuarter.outcome.readsAsItself}/${basicCount} (goal ${basicCount - 1}/${basicCount}). ` +
+    `Lowest detector score (goal ${detectorGoal}): ${fixed(lowestExpression.score)} over the expressions ` +
+    `(${lowestExpression.image}), ${fixed(lowestAu.score)} over the single AUs (AU ${lowestAu.image}). ` +
     `Goal ${goalMet ? 'met' : 'not met'}.`;
 
   const text = `# Expression fidelity: what a model of real faces reads in the face
@@ -232,8 +232,9 @@ threshold ${meta.min_confidence}, so a face it doubts is still read). Regenerate
 - Time: ${meta.seconds} s (renders and classification, npm install excluded)
 
 **Goal** (issue #11): in the front view all six read as themselves and neutral as neutral; at
-least 5 of 6 in the three-quarter view; the detector's score at least ${detectorGoal} on every one.
-A row passes when it reads as itself and its detector score reaches ${detectorGoal}.
+least 5 of 6 in the three-quarter view; the detector's score at least ${detectorGoal} on every one
+(here every render, the single AUs included). A row passes when it reads as itself and its
+detector score reaches ${detectorGoal}.
 
 **Summary:** ${summary}
 
