@@ -1,12 +1,11 @@
 // `facsimile render`: a face to PNG with no window, and no display needed; one expression, or a
 // batch of stimuli with a labelled contact sheet.
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <optional>
-
-#include <CLI/CLI.hpp>
 
 #include "arguments.hpp"
 #include "commands.hpp"
@@ -65,10 +64,13 @@ std::vector<BatchLine> readBatch(const std::string& path) {
             line.label = text;
             line.expression = text;
         }
-        if (line.label.empty()) throw CommandError(path + ":" + std::to_string(number) + ": the label before '=' is empty");
+        if (line.label.empty())
+            throw CommandError(path + ":" + std::to_string(number) +
+                               ": the label before '=' is empty");
         lines.push_back(line);
     }
-    if (lines.empty()) throw CommandError("--batch " + path + ": no stimuli in the file (one expression a line)");
+    if (lines.empty())
+        throw CommandError("--batch " + path + ": no stimuli in the file (one expression a line)");
     return lines;
 }
 
@@ -81,15 +83,18 @@ std::string fileStem(const std::string& label, std::size_t index) {
 }
 
 class StimulusRenderer {
-public:
+  public:
     explicit StimulusRenderer(const RenderArguments& args)
         : args_(args), session_(FacsSession::load(args.library)), renderer_(session_.face) {
         size_ = parseImageSize(args.size);
         auto view = render::parseViewPreset(args.view);
-        if (!view) throw CommandError("--view '" + args.view + "': expected front, three-quarter, left or right");
+        if (!view)
+            throw CommandError("--view '" + args.view +
+                               "': expected front, three-quarter, left or right");
         camera_ = render::OrbitCamera::preset(*view);
         if (!(args.zoom >= 0.5 && args.zoom <= 4.0)) {
-            throw CommandError("--zoom " + std::to_string(args.zoom) + ": expected 0.5 to 4 (1 frames head and neck)");
+            throw CommandError("--zoom " + std::to_string(args.zoom) +
+                               ": expected 0.5 to 4 (1 frames head and neck)");
         }
         camera_.zoom(static_cast<float>(1.0 / args.zoom));
         mixer_ = parseMixerOption(args.mixer);
@@ -108,10 +113,13 @@ public:
     render::Image render(const std::string& expression) {
         std::vector<float> activations(session_.face.rig.channelCount(), 0.0f);
         if (!trim(expression).empty()) {
-            facs::Evaluation result = session_.evaluate(session_.resolve(expression), !args_.no_rules, mixer_);
+            facs::Evaluation result =
+                session_.evaluate(session_.resolve(expression), !args_.no_rules, mixer_);
             for (const auto& au : result.uncalibrated) {
-                std::fprintf(stderr, "facsimile: note: AU %s is not calibrated in the library; it adds nothing\n",
-                             au.c_str());
+                std::fprintf(
+                    stderr,
+                    "facsimile: note: AU %s is not calibrated in the library; it adds nothing\n",
+                    au.c_str());
             }
             activations = facs::toRigOrder(result.muscles, session_.face.rig);
             // The mixer may exceed a channel's range when AUs pile up; the face shows the limit.
@@ -122,13 +130,15 @@ public:
         }
         for (const auto& [name, value] : overrides_) {
             auto index = session_.face.rig.channelIndex(name);
-            if (!index) throw CommandError("--muscles: there is no channel named '" + name + "' (see `facsimile rig`)");
+            if (!index)
+                throw CommandError("--muscles: there is no channel named '" + name +
+                                   "' (see `facsimile rig`)");
             activations[*index] = value;
         }
         return renderer_.render(activations, camera_, options_, size_.width, size_.height);
     }
 
-private:
+  private:
     const RenderArguments& args_;
     FacsSession session_;
     render::OffscreenRenderer renderer_;
@@ -141,8 +151,10 @@ private:
 
 void runRender(const RenderArguments& args) {
     if (!args.batch.empty()) {
-        if (args.out_dir.empty()) throw CommandError("render --batch: say where the images go with --out-dir DIR");
-        if (!args.expression.empty()) throw CommandError("render --batch: give the expressions in the file, not as EXPR");
+        if (args.out_dir.empty())
+            throw CommandError("render --batch: say where the images go with --out-dir DIR");
+        if (!args.expression.empty())
+            throw CommandError("render --batch: give the expressions in the file, not as EXPR");
         auto lines = readBatch(args.batch);
         std::filesystem::create_directories(args.out_dir);
         StimulusRenderer renderer(args);
@@ -152,9 +164,11 @@ void runRender(const RenderArguments& args) {
             try {
                 image = renderer.render(lines[i].expression);
             } catch (const std::exception& e) {
-                throw CommandError(args.batch + ":" + std::to_string(lines[i].line) + ": " + e.what());
+                throw CommandError(args.batch + ":" + std::to_string(lines[i].line) + ": " +
+                                   e.what());
             }
-            std::filesystem::path file = std::filesystem::path(args.out_dir) / (fileStem(lines[i].label, i) + ".png");
+            std::filesystem::path file =
+                std::filesystem::path(args.out_dir) / (fileStem(lines[i].label, i) + ".png");
             render::writePng(file, image);
             std::printf("wrote %s  (%s)\n", file.c_str(), lines[i].expression.c_str());
             tiles.push_back({lines[i].label, std::move(image)});
@@ -164,7 +178,8 @@ void runRender(const RenderArguments& args) {
         std::printf("wrote %s (%zu stimuli)\n", sheet.c_str(), tiles.size());
         return;
     }
-    if (args.output.empty()) throw CommandError("render: say where to write the image with -o FILE.png");
+    if (args.output.empty())
+        throw CommandError("render: say where to write the image with -o FILE.png");
     StimulusRenderer renderer(args);
     render::Image image = renderer.render(args.expression);
     render::writePng(args.output, image);
@@ -175,28 +190,40 @@ void runRender(const RenderArguments& args) {
 
 void addRenderCommand(CLI::App& app) {
     auto args = std::make_shared<RenderArguments>();
-    auto* command = app.add_subcommand("render", "Render the face to PNG without a window (works with no display)");
-    command->add_option("EXPR", args->expression,
-                        "an expression name or AUs in any text form: 'happiness', '{1,6,12,14}', '1+2+5B+26', "
-                        "'L12:0.7'; none draws the neutral face");
-    command->add_option("--muscles", args->muscles,
-                        "channel activations, e.g. 'Left_Zygomatic_Major=1.2,Right_Zygomatic_Major=1.2,Jaw=0.4' "
-                        "(on top of EXPR; channels not named stay as EXPR made them; see `facsimile rig`)");
+    auto* command = app.add_subcommand(
+        "render", "Render the face to PNG without a window (works with no display)");
+    command->add_option(
+        "EXPR", args->expression,
+        "an expression name or AUs in any text form: 'happiness', '{1,6,12,14}', '1+2+5B+26', "
+        "'L12:0.7'; none draws the neutral face");
+    command->add_option(
+        "--muscles", args->muscles,
+        "channel activations, e.g. 'Left_Zygomatic_Major=1.2,Right_Zygomatic_Major=1.2,Jaw=0.4' "
+        "(on top of EXPR; channels not named stay as EXPR made them; see `facsimile rig`)");
     command->add_option("-o,--output", args->output, "PNG file to write");
-    command->add_option("--batch", args->batch,
-                        "a file of stimuli, one a line: EXPR or LABEL = EXPR ('#' comments); writes one PNG each "
-                        "and a labelled contact_sheet.png into --out-dir");
-    command->add_option("--out-dir", args->out_dir, "folder for --batch images (created when missing)");
-    command->add_option("--columns", args->columns, "contact sheet columns")->capture_default_str()->check(CLI::Range(1, 32));
+    command->add_option(
+        "--batch", args->batch,
+        "a file of stimuli, one a line: EXPR or LABEL = EXPR ('#' comments); writes one PNG each "
+        "and a labelled contact_sheet.png into --out-dir");
+    command->add_option("--out-dir", args->out_dir,
+                        "folder for --batch images (created when missing)");
+    command->add_option("--columns", args->columns, "contact sheet columns")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 32));
     command->add_option("--library", args->library, "AU library (default: data/au_library.json)");
     command->add_option("--mixer", args->mixer, "average or maximum")->capture_default_str();
     command->add_flag("--no-rules", args->no_rules, "skip the co-occurrence rules");
     command->add_option("--size", args->size, "image size WIDTHxHEIGHT")->capture_default_str();
-    command->add_option("--view", args->view, "front, three-quarter, left or right")->capture_default_str();
-    command->add_option("--zoom", args->zoom, "closer than the portrait framing by this factor (2 fills the image with the face)")
+    command->add_option("--view", args->view, "front, three-quarter, left or right")
+        ->capture_default_str();
+    command
+        ->add_option(
+            "--zoom", args->zoom,
+            "closer than the portrait framing by this factor (2 fills the image with the face)")
         ->capture_default_str();
     command->add_flag("--wireframe", args->wireframe, "draw the mesh edges over the face");
-    command->add_flag("--overlay", args->overlay, "draw the muscles: lines, ellipses, sheets and the jaw pivot");
+    command->add_flag("--overlay", args->overlay,
+                      "draw the muscles: lines, ellipses, sheets and the jaw pivot");
     command->add_option("--heat", args->heat, "tint the face by one channel's influence");
     command->callback([args] { runRender(*args); });
 }

@@ -1,10 +1,9 @@
 // `facsimile rig`: the rig's channels, one a line, with kind and range; with -v, what each moves
 // and where each of its points landed on the mesh (and from which landmark).
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 #include "face/face_model.hpp"
@@ -17,8 +16,8 @@ void printPoint(const face::Channel& c, const std::string& field, const glm::vec
                 static_cast<double>(p.y), static_cast<double>(p.z));
     if (auto it = c.attachments.find(field); it != c.attachments.end()) {
         const glm::vec3& o = it->second.offset;
-        std::printf("  = %s %+.2f %+.2f %+.2f", it->second.landmark.c_str(), static_cast<double>(o.x),
-                    static_cast<double>(o.y), static_cast<double>(o.z));
+        std::printf("  = %s %+.2f %+.2f %+.2f", it->second.landmark.c_str(),
+                    static_cast<double>(o.x), static_cast<double>(o.y), static_cast<double>(o.z));
     }
     std::printf("\n");
 }
@@ -29,34 +28,43 @@ void printPlacement(const face::Channel& c) {
             printPoint(c, "tail", c.linear.tail);
             printPoint(c, "head", c.linear.head);
             break;
-        case face::ChannelKind::Sphincter: printPoint(c, "centre", c.sphincter.centre); break;
+        case face::ChannelKind::Sphincter:
+            printPoint(c, "centre", c.sphincter.centre);
+            break;
         case face::ChannelKind::Sheet:
             printPoint(c, "origin", c.sheet.origin);
             printPoint(c, "edge", c.sheet.edge);
             break;
-        case face::ChannelKind::Jaw: printPoint(c, "pivot", c.jaw.pivot); break;
+        case face::ChannelKind::Jaw:
+            printPoint(c, "pivot", c.jaw.pivot);
+            break;
     }
 }
 
 }  // namespace
 
 void addRigCommand(CLI::App& app) {
-    auto* command = app.add_subcommand("rig", "List the rig's channels: name, kind, range and what each moves");
+    auto* command =
+        app.add_subcommand("rig", "List the rig's channels: name, kind, range and what each moves");
     auto rig_path = std::make_shared<std::string>();
     auto verbose = std::make_shared<bool>(false);
     command->add_option("--rig", *rig_path, "rig file (default: the shipped data/face/rig.json)");
-    command->add_flag("-v,--verbose",
-                      *verbose, "also print each channel's description and where its points landed on the mesh");
+    command->add_flag(
+        "-v,--verbose", *verbose,
+        "also print each channel's description and where its points landed on the mesh");
     command->callback([rig_path, verbose] {
-        face::FaceModel model = rig_path->empty() ? face::FaceModel::loadDefault() : face::FaceModel::load(*rig_path);
+        face::FaceModel model =
+            rig_path->empty() ? face::FaceModel::loadDefault() : face::FaceModel::load(*rig_path);
         if (*verbose) {
-            std::printf("mesh %s, %zu vertices; landmarks from %s, scale %.3f\n", model.rig.meshFile().c_str(),
-                        model.mesh.vertexCount(),
-                        model.rig.landmarkFile().empty() ? "the rig file" : model.rig.landmarkFile().c_str(),
+            std::printf("mesh %s, %zu vertices; landmarks from %s, scale %.3f\n",
+                        model.rig.meshFile().c_str(), model.mesh.vertexCount(),
+                        model.rig.landmarkFile().empty() ? "the rig file"
+                                                         : model.rig.landmarkFile().c_str(),
                         static_cast<double>(model.rig.placementScale()));
         }
         for (const auto& c : model.rig.channels()) {
-            std::printf("%-30s %-9s %g..%g", c.name.c_str(), std::string(face::kindName(c.kind)).c_str(),
+            std::printf("%-30s %-9s %g..%g", c.name.c_str(),
+                        std::string(face::kindName(c.kind)).c_str(),
                         static_cast<double>(c.min_value), static_cast<double>(c.max_value));
             if (*verbose) std::printf("  %s", c.description.c_str());
             std::printf("\n");

@@ -90,7 +90,7 @@ add_test(NAME "app: render refuses a bad view"
 add_test(NAME "app: render into a missing folder says why"
          COMMAND ${EXPECT_FAILURE} "no/such/folder/x.png" ${FACSIMILE_EXE} render -o /no/such/folder/x.png)
 add_test(NAME "app: blend shows the rules that fired"
-         COMMAND ${FACSIMILE_EXE} blend surprise)
+         COMMAND ${FACSIMILE_EXE} blend table4-surprise)
 set_tests_properties("app: blend shows the rules that fired" PROPERTIES
                      PASS_REGULAR_EXPRESSION "input:  1\\+2\\+5\\+15\\+16\\+20\\+26.*rule: .*source: .*output: ")
 add_test(NAME "app: blend refuses a number that is not a FACS code"

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <limits>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
-
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
+#include <limits>
+#include <numbers>
 
 namespace facsimile::face {
 namespace {
@@ -19,7 +18,8 @@ constexpr float kHalfPi = std::numbers::pi_v<float> / 2.0f;
 // fall_end, both along quarter cosines.
 float radialFactor(float distance, float fall_start, float fall_end) {
     if (distance < fall_start) return std::cos((1.0f - distance / fall_start) * kHalfPi);
-    if (distance <= fall_end) return std::cos((distance - fall_start) / (fall_end - fall_start) * kHalfPi);
+    if (distance <= fall_end)
+        return std::cos((distance - fall_start) / (fall_end - fall_start) * kHalfPi);
     return 0.0f;
 }
 
@@ -30,9 +30,12 @@ float smoothstep(float edge0, float edge1, float x) {
 
 float maskWeight(MouthMask mask, float jaw_weight) {
     switch (mask) {
-        case MouthMask::None: return 1.0f;
-        case MouthMask::Upper: return 1.0f - jaw_weight;
-        case MouthMask::Lower: return jaw_weight;
+        case MouthMask::None:
+            return 1.0f;
+        case MouthMask::Upper:
+            return 1.0f - jaw_weight;
+        case MouthMask::Lower:
+            return jaw_weight;
     }
     return 1.0f;
 }
@@ -81,7 +84,8 @@ bool sphincterInfluence(const SphincterMuscle& m, const glm::vec3& p, VertexInfl
     float x = glm::dot(rel, m.major_axis);
     float y = glm::dot(rel, minor_axis);
     if (std::abs(glm::dot(rel, m.normal)) > m.depth) return false;
-    float r = std::sqrt(x * x / (m.semi_major * m.semi_major) + y * y / (m.semi_minor * m.semi_minor));
+    float r =
+        std::sqrt(x * x / (m.semi_major * m.semi_major) + y * y / (m.semi_minor * m.semi_minor));
     if (r >= 1.0f) return false;
     float falloff = std::cos(r * kHalfPi);
     if (m.mode == SphincterMuscle::Mode::Mouth) {
@@ -99,7 +103,7 @@ bool sphincterInfluence(const SphincterMuscle& m, const glm::vec3& p, VertexInfl
     if (reach > 0.0f) {
         out.toward = to_axis;  // the whole way to the slit...
         out.gain = reach * falloff / std::abs(y);
-        out.limit = 1.0f;      // ...and no further
+        out.limit = 1.0f;  // ...and no further
     } else {
         out.toward = -to_axis / std::abs(y);  // unit, away from the slit
         out.gain = -reach * falloff;
@@ -216,10 +220,17 @@ bool evaluateInfluence(const Channel& channel, const glm::vec3& rest, float jaw_
     if (mask <= 0.0f) return false;
     bool inside = false;
     switch (channel.kind) {
-        case ChannelKind::Linear: inside = linearInfluence(channel.linear, rest, out); break;
-        case ChannelKind::Sheet: inside = sheetInfluence(channel.sheet, rest, out); break;
-        case ChannelKind::Sphincter: inside = sphincterInfluence(channel.sphincter, rest, out); break;
-        case ChannelKind::Jaw: return false;
+        case ChannelKind::Linear:
+            inside = linearInfluence(channel.linear, rest, out);
+            break;
+        case ChannelKind::Sheet:
+            inside = sheetInfluence(channel.sheet, rest, out);
+            break;
+        case ChannelKind::Sphincter:
+            inside = sphincterInfluence(channel.sphincter, rest, out);
+            break;
+        case ChannelKind::Jaw:
+            return false;
     }
     if (!inside) return false;
     out.toward *= mask;
@@ -229,7 +240,8 @@ bool evaluateInfluence(const Channel& channel, const glm::vec3& rest, float jaw_
 
 float jawWeight(const JawRotation& jaw, const Mesh& mesh, std::uint32_t vertex) {
     const std::string& part = mesh.parts[mesh.vertex_part[vertex]].name;
-    if (auto fixed = jaw.part_weights.find(part); fixed != jaw.part_weights.end()) return fixed->second;
+    if (auto fixed = jaw.part_weights.find(part); fixed != jaw.part_weights.end())
+        return fixed->second;
     auto listed = [vertex](const std::vector<int>& list) {
         return std::find(list.begin(), list.end(), static_cast<int>(vertex)) != list.end();
     };
@@ -253,7 +265,7 @@ float jawWeight(const JawRotation& jaw, const Mesh& mesh, std::uint32_t vertex) 
         }
     }
     // Beside the mouth the skin stretches over a longer run, so the ramp widens with |x|.
-    float beyond = smoothstep(jaw.lip_corner_x, jaw.lip_corner_x + 2.0f, ax);
+    float beyond = smoothstep(jaw.lip_corner_x, jaw.lip_corner_x + jaw.corner_blend, ax);
     float ramp = jaw.lip_ramp + (jaw.cheek_ramp - jaw.lip_ramp) * beyond;
     float below = smoothstep(0.0f, ramp, line_y - p.y);
     float lateral = 1.0f - smoothstep(jaw.fade_start_x, jaw.fade_end_x, ax);
@@ -292,7 +304,8 @@ void DeformJob::validate() const {
     if (!mesh) throw DeformError("deform: no mesh");
     if (!rig) throw DeformError("deform: no rig");
     if (!influence) throw DeformError("deform: no precomputed influence");
-    if (influence->vertexCount() != mesh->vertexCount() || influence->channelCount() != rig->channelCount()) {
+    if (influence->vertexCount() != mesh->vertexCount() ||
+        influence->channelCount() != rig->channelCount()) {
         throw DeformError("deform: the influence was built from another rig or mesh");
     }
     if (activations.size() != rig->channelCount()) {
@@ -310,11 +323,13 @@ void DeformJob::validate() const {
     for (std::size_t c = 0; c < activations.size(); ++c) {
         const Channel& channel = rig->channel(c);
         float value = activations[c];
-        if (!std::isfinite(value)) throw DeformError("deform: " + channel.name + " is not a finite number");
+        if (!std::isfinite(value))
+            throw DeformError("deform: " + channel.name + " is not a finite number");
         if (value < channel.min_value || value > channel.max_value) {
             char message[256];
-            std::snprintf(message, sizeof message, "deform: %s = %g is outside %g..%g", channel.name.c_str(),
-                          static_cast<double>(value), static_cast<double>(channel.min_value),
+            std::snprintf(message, sizeof message, "deform: %s = %g is outside %g..%g",
+                          channel.name.c_str(), static_cast<double>(value),
+                          static_cast<double>(channel.min_value),
                           static_cast<double>(channel.max_value));
             throw DeformError(message);
         }
@@ -335,7 +350,8 @@ void DeformJob::run() const {
             continue;
         }
         if (activation == 0.0f) continue;
-        for (const auto& vi : influence->channel(c)) positions[vi.vertex] += displacement(vi, activation);
+        for (const auto& vi : influence->channel(c))
+            positions[vi.vertex] += displacement(vi, activation);
     }
     if (jaw) rotateByJaw(*jaw, jaw_activation, influence->jawWeights(), positions);
     followSeam(influence->followers(), mesh->positions, positions);
@@ -374,7 +390,9 @@ std::vector<float> activationsByName(const Rig& rig,
     std::vector<float> values(rig.channelCount(), 0.0f);
     for (const auto& [name, value] : named) {
         auto index = rig.channelIndex(name);
-        if (!index) throw DeformError("there is no channel named '" + name + "' (facsimile rig lists them)");
+        if (!index)
+            throw DeformError("there is no channel named '" + name +
+                              "' (facsimile rig lists them)");
         values[*index] = value;
     }
     return values;

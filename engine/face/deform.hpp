@@ -16,13 +16,12 @@
 // (RigInfluence) and a frame only visits the vertices inside each muscle's zone.
 
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <limits>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "face/mesh.hpp"
 #include "face/rig.hpp"
@@ -31,7 +30,7 @@ namespace facsimile::face {
 
 /// Thrown by DeformJob::validate for unusable input; the message names the channel or buffer.
 class DeformError : public std::invalid_argument {
-public:
+  public:
     using std::invalid_argument::invalid_argument;
 };
 
@@ -57,12 +56,14 @@ struct SeamFollower {
 /// of nothing but the factors; the rig and mesh it was built from must outlive no one (it keeps
 /// no references). Immutable after build(); safe to share between threads.
 class RigInfluence {
-public:
+  public:
     /// Throws RigError when the rig names a part or vertex the mesh lacks.
     static RigInfluence build(const Rig& rig, const Mesh& mesh);
 
     /// Influences of channel `index` (empty for the jaw, which uses jawWeights()).
-    const std::vector<VertexInfluence>& channel(std::size_t index) const { return channels_.at(index); }
+    const std::vector<VertexInfluence>& channel(std::size_t index) const {
+        return channels_.at(index);
+    }
     /// Per-vertex jaw weight 0..1 (0 everywhere when the rig has no jaw channel).
     const std::vector<float>& jawWeights() const { return jaw_weights_; }
     /// The vertices that follow the face, with their seam anchors (empty for a face alone).
@@ -72,7 +73,7 @@ public:
     /// Sum over channels of the vertices visited per frame (for benchmarks and docs).
     std::size_t totalInfluences() const;
 
-private:
+  private:
     std::vector<std::vector<VertexInfluence>> channels_;
     std::vector<float> jaw_weights_;
     std::vector<SeamFollower> followers_;

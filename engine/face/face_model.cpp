@@ -27,7 +27,9 @@ FaceModel FaceModel::load(const std::filesystem::path& rig_path) {
     }
 }
 
-FaceModel FaceModel::loadDefault() { return load(dataDirectory() / "face" / "rig.json"); }
+FaceModel FaceModel::loadDefault() {
+    return load(dataDirectory() / "face" / "rig.json");
+}
 
 void FaceModel::deform(std::span<const float> activations, std::vector<glm::vec3>& positions,
                        std::vector<glm::vec3>& normals) const {

@@ -2,17 +2,16 @@
 
 #include <algorithm>
 #include <climits>
-#include <stdexcept>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <glm/geometric.hpp>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
-
-#include <glm/geometric.hpp>
-#include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "face/mesh.hpp"
 
@@ -47,7 +46,7 @@ std::optional<int> asIndex(const json& value) {
 
 // Reads fields of one JSON object, naming `origin` and the path of the field in every error.
 class FieldReader {
-public:
+  public:
     FieldReader(const json& object, std::string origin, std::string path)
         : object_(object), origin_(std::move(origin)), path_(std::move(path)) {
         if (!object_.is_object()) fail("", "must be an object");
@@ -110,7 +109,8 @@ public:
 
     /// A point in coordinates, or {"landmark": name, "offset": [dx, dy, dz]} recorded in
     /// `attachments` for Rig::place (the coordinates stay 0 until then).
-    glm::vec3 point(const std::string& field, std::map<std::string, Attachment>& attachments) const {
+    glm::vec3 point(const std::string& field,
+                    std::map<std::string, Attachment>& attachments) const {
         const json& value = get(field);
         if (!value.is_object()) return vec3(field);
         FieldReader at(value, origin_, path_ + "." + field);
@@ -124,7 +124,8 @@ public:
 
     /// A list of vertex indices, or the name of a landmark whose vertices it is (recorded in
     /// `sets` by field name for Rig::place).
-    std::vector<int> indicesOrLandmark(const std::string& field, std::map<std::string, std::string>& sets) const {
+    std::vector<int> indicesOrLandmark(const std::string& field,
+                                       std::map<std::string, std::string>& sets) const {
         if (has(field) && get(field).is_string()) {
             sets[field] = get(field).get<std::string>();
             return {};
@@ -155,7 +156,7 @@ public:
     const std::string& path() const { return path_; }
     const std::string& origin() const { return origin_; }
 
-private:
+  private:
     const json& object_;
     std::string origin_;
     std::string path_;
@@ -195,7 +196,8 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
     if (c.min_value > 0 || c.max_value < 0) named.fail("range", "must contain 0 (the rest pose)");
     if (named.has("parts")) {
         const json& parts = named.get("parts");
-        if (!parts.is_array() || parts.empty()) named.fail("parts", "must be a non-empty array of part names");
+        if (!parts.is_array() || parts.empty())
+            named.fail("parts", "must be a non-empty array of part names");
         c.parts.clear();
         for (const auto& p : parts) {
             if (!p.is_string()) named.fail("parts", "must be a non-empty array of part names");
@@ -240,7 +242,8 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             m.normal = named.direction("normal");
             // Keep the frame orthonormal even when the file's axes are a little off.
             const glm::vec3 across = m.normal - glm::dot(m.normal, m.major_axis) * m.major_axis;
-            if (glm::length(across) < 1e-3f) named.fail("normal", "must not be parallel to major_axis");
+            if (glm::length(across) < 1e-3f)
+                named.fail("normal", "must not be parallel to major_axis");
             m.normal = glm::normalize(across);
             m.semi_major = named.positive("semi_major");
             m.semi_minor = named.positive("semi_minor");
@@ -248,8 +251,9 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             if (m.mode == SphincterMuscle::Mode::Mouth) {
                 m.strength = named.positive("strength");
                 if (m.strength * c.max_value > 1.0f) {
-                    named.fail("strength", "times the range maximum must not exceed 1 (vertices would "
-                                           "cross the centre)");
+                    named.fail("strength",
+                               "times the range maximum must not exceed 1 (vertices would "
+                               "cross the centre)");
                 }
                 m.push = named.numberOr("push", 0.0f);
             } else {
@@ -279,9 +283,11 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             m.lip_corner_x = named.positive("lip_corner_x");
             m.lip_ramp = named.positive("lip_ramp");
             m.cheek_ramp = named.positive("cheek_ramp");
+            m.corner_blend = named.has("corner_blend") ? named.positive("corner_blend") : 2.0f;
             m.fade_start_x = named.positive("fade_start_x");
             m.fade_end_x = named.positive("fade_end_x");
-            if (m.fade_end_x <= m.fade_start_x) named.fail("fade_end_x", "must be greater than fade_start_x");
+            if (m.fade_end_x <= m.fade_start_x)
+                named.fail("fade_end_x", "must be greater than fade_start_x");
             const json& line = named.get("mouth_line");
             if (line.is_string()) {
                 c.landmark_sets["mouth_line"] = line.get<std::string>();
@@ -304,11 +310,14 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             m.anchor_vertices = named.indicesOrLandmark("anchor_vertices", c.landmark_sets);
             if (named.has("part_weights")) {
                 const json& weights = named.get("part_weights");
-                if (!weights.is_object()) named.fail("part_weights", "must map part names to weights");
+                if (!weights.is_object())
+                    named.fail("part_weights", "must map part names to weights");
                 for (auto it = weights.begin(); it != weights.end(); ++it) {
-                    if (!it.value().is_number()) named.fail("part_weights." + it.key(), "must be a number");
+                    if (!it.value().is_number())
+                        named.fail("part_weights." + it.key(), "must be a number");
                     const float w = asFloat(it.value()).value_or(-1.0f);
-                    if (!(w >= 0 && w <= 1)) named.fail("part_weights." + it.key(), "must be within 0..1");
+                    if (!(w >= 0 && w <= 1))
+                        named.fail("part_weights." + it.key(), "must be within 0..1");
                     m.part_weights[it.key()] = w;
                 }
             }
@@ -331,13 +340,15 @@ Wrinkles parseWrinkles(const json& object, const std::string& origin, const Rig&
         top.fail("textures", "must be an array of 1 or 2 file names");
     }
     for (const auto& t : textures) {
-        if (!t.is_string() || t.get<std::string>().empty()) top.fail("textures", "must hold file names");
+        if (!t.is_string() || t.get<std::string>().empty())
+            top.fail("textures", "must hold file names");
         wrinkles.textures.push_back(t.get<std::string>());
     }
     wrinkles.depth = top.positive("depth");
     const json& layers = top.get("layers");
     if (!layers.is_array() || layers.size() > Wrinkles::kMaxLayers) {
-        top.fail("layers", "must be an array of at most " + std::to_string(Wrinkles::kMaxLayers) + " layers");
+        top.fail("layers",
+                 "must be an array of at most " + std::to_string(Wrinkles::kMaxLayers) + " layers");
     }
     for (std::size_t i = 0; i < layers.size(); ++i) {
         FieldReader layer(layers[i], origin, "wrinkles.layers[" + std::to_string(i) + "]");
@@ -345,7 +356,8 @@ Wrinkles parseWrinkles(const json& object, const std::string& origin, const Rig&
         w.name = layer.text("name");
         const float texture = layer.number("texture");
         const float component = layer.number("component");
-        if (texture != std::floor(texture) || texture < 0 || texture >= static_cast<float>(wrinkles.textures.size())) {
+        if (texture != std::floor(texture) || texture < 0 ||
+            texture >= static_cast<float>(wrinkles.textures.size())) {
             layer.fail("texture", "must index wrinkles.textures");
         }
         if (component != std::floor(component) || component < 0 || component > 3) {
@@ -354,11 +366,13 @@ Wrinkles parseWrinkles(const json& object, const std::string& origin, const Rig&
         w.texture = static_cast<int>(texture);
         w.component = static_cast<int>(component);
         const json& drivers = layer.get("drivers");
-        if (!drivers.is_object() || drivers.empty()) layer.fail("drivers", "must map channel names to gains");
+        if (!drivers.is_object() || drivers.empty())
+            layer.fail("drivers", "must map channel names to gains");
         for (auto it = drivers.begin(); it != drivers.end(); ++it) {
             if (!it.value().is_number()) layer.fail("drivers." + it.key(), "must be a number");
             const float gain = asFloat(it.value()).value_or(-1.0f);
-            if (!(gain > 0.0f && gain <= 10.0f)) layer.fail("drivers." + it.key(), "must be within 0..10");
+            if (!(gain > 0.0f && gain <= 10.0f))
+                layer.fail("drivers." + it.key(), "must be within 0..10");
             auto left = rig.channelIndex("Left_" + it.key());
             auto right = rig.channelIndex("Right_" + it.key());
             auto both = rig.channelIndex(it.key());
@@ -369,7 +383,8 @@ Wrinkles parseWrinkles(const json& object, const std::string& origin, const Rig&
                 w.left.emplace_back(*both, gain);
                 w.right.emplace_back(*both, gain);
             } else {
-                layer.fail("drivers." + it.key(), "is not a channel of this rig (nor Left_/Right_ of one)");
+                layer.fail("drivers." + it.key(),
+                           "is not a channel of this rig (nor Left_/Right_ of one)");
             }
         }
         wrinkles.layers.push_back(std::move(w));
@@ -381,7 +396,8 @@ Wrinkles parseWrinkles(const json& object, const std::string& origin, const Rig&
 std::vector<float> Rig::wrinkleWeights(std::span<const float> activations) const {
     if (activations.size() != channels_.size()) {
         throw std::invalid_argument("wrinkle weights: " + std::to_string(activations.size()) +
-                                    " activations for " + std::to_string(channels_.size()) + " channels");
+                                    " activations for " + std::to_string(channels_.size()) +
+                                    " channels");
     }
     std::vector<float> weights;
     weights.reserve(2 * wrinkles_.layers.size());
@@ -399,10 +415,14 @@ std::vector<float> Rig::wrinkleWeights(std::span<const float> activations) const
 
 std::string_view kindName(ChannelKind kind) {
     switch (kind) {
-        case ChannelKind::Linear: return "linear";
-        case ChannelKind::Sphincter: return "sphincter";
-        case ChannelKind::Sheet: return "sheet";
-        case ChannelKind::Jaw: return "jaw";
+        case ChannelKind::Linear:
+            return "linear";
+        case ChannelKind::Sphincter:
+            return "sphincter";
+        case ChannelKind::Sheet:
+            return "sheet";
+        case ChannelKind::Jaw:
+            return "jaw";
     }
     return "unknown";
 }
@@ -431,7 +451,8 @@ Rig Rig::load(const std::filesystem::path& path) {
         const std::filesystem::path file = path.parent_path() / rig.landmark_file_;
         const json document = readJsonFile(file, "landmark file");
         FieldReader top(document, file.string(), "");
-        if (top.text("format") != "facsimile.landmarks") top.fail("format", "must be \"facsimile.landmarks\"");
+        if (top.text("format") != "facsimile.landmarks")
+            top.fail("format", "must be \"facsimile.landmarks\"");
         const json& version = top.get("version");
         if (!version.is_number_integer() || version.get<std::int64_t>() != 1) {
             top.fail("version", "must be 1 (this facsimile reads version 1)");
@@ -441,7 +462,8 @@ Rig Rig::load(const std::filesystem::path& path) {
     return rig;
 }
 
-void Rig::readLandmarks(const json& landmarks, const std::string& origin, const std::string& field) {
+void Rig::readLandmarks(const json& landmarks, const std::string& origin,
+                        const std::string& field) {
     if (!landmarks.is_object()) {
         throw RigError(origin + ": " + field + ": must map names to vertex indices");
     }
@@ -451,13 +473,16 @@ void Rig::readLandmarks(const json& landmarks, const std::string& origin, const 
         if (it.value().is_array()) {
             for (const auto& item : it.value()) {
                 const std::optional<int> index = asIndex(item);
-                if (!index) throw RigError(where + ": must hold vertex indices (whole numbers >= 0)");
+                if (!index)
+                    throw RigError(where + ": must hold vertex indices (whole numbers >= 0)");
                 vertices.push_back(*index);
             }
             if (vertices.empty()) throw RigError(where + ": must hold at least one vertex index");
         } else {
             const std::optional<int> index = asIndex(it.value());
-            if (!index) throw RigError(where + ": must be a vertex index (a whole number >= 0) or a list of them");
+            if (!index)
+                throw RigError(where +
+                               ": must be a vertex index (a whole number >= 0) or a list of them");
             vertices.push_back(*index);
         }
         landmarks_[it.key()] = vertices.front();
@@ -493,24 +518,33 @@ void Rig::place(const Mesh& mesh) {
     if (scale_landmarks_.size() == 2 && reference_span_ > 0.0f) {
         const float span = glm::distance(position(scale_landmarks_[0], "scale_landmarks"),
                                          position(scale_landmarks_[1], "scale_landmarks"));
-        if (!(span > 1e-4f)) throw RigError("scale_landmarks: the two landmarks coincide on this mesh");
+        if (!(span > 1e-4f))
+            throw RigError("scale_landmarks: the two landmarks coincide on this mesh");
         scale = span / reference_span_;
     }
     for (Channel& c : channels_) {
         const std::string where = "channels." + c.name;
         for (const auto& [field, at] : c.attachments) {
             const glm::vec3 p = position(at.landmark, where + "." + field) + at.offset * scale;
-            if (field == "tail") c.linear.tail = p;
-            else if (field == "head") c.linear.head = p;
-            else if (field == "centre") c.sphincter.centre = p;
-            else if (field == "origin") c.sheet.origin = p;
-            else if (field == "edge") c.sheet.edge = p;
-            else if (field == "pivot") c.jaw.pivot = p;
+            if (field == "tail")
+                c.linear.tail = p;
+            else if (field == "head")
+                c.linear.head = p;
+            else if (field == "centre")
+                c.sphincter.centre = p;
+            else if (field == "origin")
+                c.sheet.origin = p;
+            else if (field == "edge")
+                c.sheet.edge = p;
+            else if (field == "pivot")
+                c.jaw.pivot = p;
         }
         for (const auto& [field, name] : c.landmark_sets) {
             const auto& set = setOf(name, where + "." + field);
-            if (field == "follow_vertices") c.jaw.follow_vertices = set;
-            else if (field == "anchor_vertices") c.jaw.anchor_vertices = set;
+            if (field == "follow_vertices")
+                c.jaw.follow_vertices = set;
+            else if (field == "anchor_vertices")
+                c.jaw.anchor_vertices = set;
             else if (field == "mouth_line") {
                 // The closed mouth line as y(|x|) from the landmark's vertices on one side.
                 std::vector<std::pair<float, float>> line;
@@ -522,22 +556,25 @@ void Rig::place(const Mesh& mesh) {
                 c.jaw.mouth_line_x.clear();
                 c.jaw.mouth_line_y.clear();
                 for (const auto& [x, y] : line) {
-                    if (!c.jaw.mouth_line_x.empty() && x <= c.jaw.mouth_line_x.back() + 1e-4f) continue;
+                    if (!c.jaw.mouth_line_x.empty() && x <= c.jaw.mouth_line_x.back() + 1e-4f)
+                        continue;
                     c.jaw.mouth_line_x.push_back(x);
                     c.jaw.mouth_line_y.push_back(y);
                 }
                 if (c.jaw.mouth_line_x.size() < 2) {
-                    throw RigError(where + ".mouth_line: landmark '" + name + "' gives fewer than 2 points");
+                    throw RigError(where + ".mouth_line: landmark '" + name +
+                                   "' gives fewer than 2 points");
                 }
             }
         }
         if (scale != 1.0f) {
-            for (float* length : {&c.linear.fall_start, &c.linear.fall_end, &c.linear.strength,
-                                  &c.sphincter.semi_major, &c.sphincter.semi_minor, &c.sphincter.depth,
-                                  &c.sphincter.push, &c.sphincter.upper_reach, &c.sphincter.lower_reach,
-                                  &c.sheet.fall_start, &c.sheet.fall_end, &c.sheet.depth, &c.sheet.strength,
-                                  &c.jaw.lip_corner_x, &c.jaw.lip_ramp, &c.jaw.cheek_ramp, &c.jaw.fade_start_x,
-                                  &c.jaw.fade_end_x}) {
+            for (float* length :
+                 {&c.linear.fall_start, &c.linear.fall_end, &c.linear.strength,
+                  &c.sphincter.semi_major, &c.sphincter.semi_minor, &c.sphincter.depth,
+                  &c.sphincter.push, &c.sphincter.upper_reach, &c.sphincter.lower_reach,
+                  &c.sheet.fall_start, &c.sheet.fall_end, &c.sheet.depth, &c.sheet.strength,
+                  &c.jaw.lip_corner_x, &c.jaw.lip_ramp, &c.jaw.cheek_ramp, &c.jaw.corner_blend,
+                  &c.jaw.fade_start_x, &c.jaw.fade_end_x}) {
                 *length *= scale;
             }
         }
@@ -548,6 +585,7 @@ void Rig::place(const Mesh& mesh) {
             throw RigError(where + ".edge: lands on its origin on this mesh");
         }
     }
+    followers_.radius = unplaced_followers_radius_ * scale;
     scale_ = scale;
     placed_ = true;
 }
@@ -557,7 +595,8 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
     try {
         document = json::parse(json_text);
     } catch (const json::parse_error& e) {
-        throw RigError(origin + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+        throw RigError(origin + ": not valid JSON at byte " + std::to_string(e.byte) + ": " +
+                       e.what());
     } catch (const json::exception& e) {
         // A number too large for a double ("1e400") is out_of_range, not a parse_error.
         throw RigError(origin + ": not valid JSON: " + e.what());
@@ -572,7 +611,8 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
                                 " was written by a newer facsimile (this one reads up to " +
                                 std::to_string(kSupportedVersion) + ")");
     }
-    if (version.get<std::int64_t>() < 1) top.fail("version", version.dump() + " is not a valid version");
+    if (version.get<std::int64_t>() < 1)
+        top.fail("version", version.dump() + " is not a valid version");
     const json& channels = top.get("channels");
     if (!channels.is_array() || channels.empty()) top.fail("channels", "must be a non-empty array");
     Rig rig;
@@ -601,7 +641,8 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
     rig.landmark_file_ = top.textOr("landmark_file", "");
     if (top.has("scale_landmarks")) {
         const json& names = top.get("scale_landmarks");
-        if (!names.is_array() || names.size() != 2 || !names[0].is_string() || !names[1].is_string()) {
+        if (!names.is_array() || names.size() != 2 || !names[0].is_string() ||
+            !names[1].is_string()) {
             top.fail("scale_landmarks", "must be an array of two landmark names");
         }
         rig.scale_landmarks_ = {names[0].get<std::string>(), names[1].get<std::string>()};
@@ -611,6 +652,7 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
         if (!c.attachments.empty() || !c.landmark_sets.empty()) rig.placed_ = false;
     }
     if (!rig.placed_ || !rig.scale_landmarks_.empty()) rig.unplaced_ = rig.channels_;
+    rig.unplaced_followers_radius_ = rig.followers_.radius;
     return rig;
 }
 
@@ -623,12 +665,14 @@ std::optional<std::size_t> Rig::channelIndex(std::string_view name) const {
 
 int Rig::landmark(std::string_view name) const {
     auto it = landmarks_.find(std::string(name));
-    if (it == landmarks_.end()) throw std::out_of_range("the rig has no landmark '" + std::string(name) + "'");
+    if (it == landmarks_.end())
+        throw std::out_of_range("the rig has no landmark '" + std::string(name) + "'");
     return it->second;
 }
 
 void Rig::validateAgainst(const Mesh& mesh) const {
-    if (!placed_) throw RigError("the rig gives points by landmark and has not been placed on this mesh");
+    if (!placed_)
+        throw RigError("the rig gives points by landmark and has not been placed on this mesh");
     auto check = [&](int vertex, const std::string& where) {
         if (vertex < 0 || static_cast<std::size_t>(vertex) >= mesh.vertexCount()) {
             throw RigError(where + ": vertex " + std::to_string(vertex) + " is outside the mesh (" +
@@ -639,15 +683,18 @@ void Rig::validateAgainst(const Mesh& mesh) const {
         for (int vertex : vertices) check(vertex, "landmarks." + name);
     }
     for (const auto& part : followers_.parts) {
-        if (!mesh.partIndex(part)) throw RigError("followers.parts: the mesh has no part '" + part + "'");
+        if (!mesh.partIndex(part))
+            throw RigError("followers.parts: the mesh has no part '" + part + "'");
     }
     if (!followers_.parts.empty() && !mesh.partIndex(followers_.anchor_part)) {
-        throw RigError("followers.anchor_part: the mesh has no part '" + followers_.anchor_part + "'");
+        throw RigError("followers.anchor_part: the mesh has no part '" + followers_.anchor_part +
+                       "'");
     }
     for (const auto& c : channels_) {
         for (const auto& part : c.parts) {
             if (!mesh.partIndex(part)) {
-                throw RigError("channels." + c.name + ".parts: the mesh has no part '" + part + "'");
+                throw RigError("channels." + c.name + ".parts: the mesh has no part '" + part +
+                               "'");
             }
         }
         for (int v : c.jaw.follow_vertices) check(v, "channels." + c.name + ".follow_vertices");
@@ -655,7 +702,8 @@ void Rig::validateAgainst(const Mesh& mesh) const {
         for (const auto& [part, weight] : c.jaw.part_weights) {
             (void)weight;
             if (!mesh.partIndex(part)) {
-                throw RigError("channels." + c.name + ".part_weights: the mesh has no part '" + part + "'");
+                throw RigError("channels." + c.name + ".part_weights: the mesh has no part '" +
+                               part + "'");
             }
         }
     }

@@ -7,16 +7,15 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <glm/vec3.hpp>
 #include <map>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <glm/vec3.hpp>
-#include <nlohmann/json_fwd.hpp>
 
 namespace facsimile::face {
 
@@ -29,12 +28,12 @@ std::string_view kindName(ChannelKind kind);
 /// A Waters linear muscle: a cone from the bone attachment (tail) through the skin insertion
 /// (head). Vertices inside the cone and within `fall_end` of the tail are pulled towards it.
 struct LinearMuscle {
-    glm::vec3 head{};     ///< skin end (insertion)
-    glm::vec3 tail{};     ///< bone end (attachment)
-    float fall_start{};   ///< Rs: radial factor rises to 1 at this distance from the tail
-    float fall_end{};     ///< Rf: radial factor falls to 0 at this distance
-    float zone_degrees{}; ///< half-angle of the cone of influence
-    float strength{};     ///< displacement in mesh units (cm) at activation 1, on the axis
+    glm::vec3 head{};      ///< skin end (insertion)
+    glm::vec3 tail{};      ///< bone end (attachment)
+    float fall_start{};    ///< Rs: radial factor rises to 1 at this distance from the tail
+    float fall_end{};      ///< Rf: radial factor falls to 0 at this distance
+    float zone_degrees{};  ///< half-angle of the cone of influence
+    float strength{};      ///< displacement in mesh units (cm) at activation 1, on the axis
 };
 
 /// A sphincter on an ellipse. Mouth mode converges towards the centre and pushes forwards;
@@ -47,38 +46,39 @@ struct SphincterMuscle {
     glm::vec3 normal{0, 0, 1};      ///< unit, out of the face
     float semi_major{};             ///< lx
     float semi_minor{};             ///< ly
-    float depth{};                  ///< vertices further than this from the ellipse plane are ignored
-    float strength{};               ///< mouth: fraction of the way to the centre at activation 1
-    float push{};                   ///< mouth: forward push in cm at activation 1
-    float upper_reach{};            ///< eye: cm the upper side travels at activation 1 (negative opens)
-    float lower_reach{};            ///< eye: cm the lower side travels at activation 1
+    float depth{};        ///< vertices further than this from the ellipse plane are ignored
+    float strength{};     ///< mouth: fraction of the way to the centre at activation 1
+    float push{};         ///< mouth: forward push in cm at activation 1
+    float upper_reach{};  ///< eye: cm the upper side travels at activation 1 (negative opens)
+    float lower_reach{};  ///< eye: cm the lower side travels at activation 1
 };
 
 /// A sheet muscle: parallel fibres over a rectangle, all pulling one way.
 struct SheetMuscle {
-    glm::vec3 origin{};       ///< one end of the attachment edge
-    glm::vec3 edge{};         ///< the other end of the attachment edge
-    glm::vec3 pull{};         ///< unit fibre direction the skin is pulled along
-    float fall_start{};       ///< along the fibres: full effect up to here
-    float fall_end{};         ///< along the fibres: no effect past here
-    float depth{};            ///< vertices further than this from the sheet plane are ignored
-    float strength{};         ///< cm at activation 1
+    glm::vec3 origin{};  ///< one end of the attachment edge
+    glm::vec3 edge{};    ///< the other end of the attachment edge
+    glm::vec3 pull{};    ///< unit fibre direction the skin is pulled along
+    float fall_start{};  ///< along the fibres: full effect up to here
+    float fall_end{};    ///< along the fibres: no effect past here
+    float depth{};       ///< vertices further than this from the sheet plane are ignored
+    float strength{};    ///< cm at activation 1
 };
 
 /// Jaw rotation about a horizontal pivot axis, with smooth per-vertex weights.
 struct JawRotation {
     glm::vec3 pivot{};
     glm::vec3 axis{1, 0, 0};
-    float max_degrees{};          ///< rotation at activation 1
-    float lip_corner_x{};         ///< |x| of the mouth corners
-    float lip_ramp{};             ///< below the mouth line, weight reaches 1 over this distance
-    float cheek_ramp{};           ///< the same past the corners, where skin stretches over more
-    float fade_start_x{};         ///< lateral fade of the weight towards the ears
+    float max_degrees{};       ///< rotation at activation 1
+    float lip_corner_x{};      ///< |x| of the mouth corners
+    float lip_ramp{};          ///< below the mouth line, weight reaches 1 over this distance
+    float cheek_ramp{};        ///< the same past the corners, where skin stretches over more
+    float corner_blend{2.0f};  ///< |x| past the corners over which the ramp widens to cheek_ramp
+    float fade_start_x{};      ///< lateral fade of the weight towards the ears
     float fade_end_x{};
     std::vector<float> mouth_line_x;  ///< ascending |x| samples of the closed mouth line
     std::vector<float> mouth_line_y;
-    std::vector<int> follow_vertices;  ///< always weight 1 (lower inner lip)
-    std::vector<int> anchor_vertices;  ///< always weight 0 (upper inner lip, corners)
+    std::vector<int> follow_vertices;           ///< always weight 1 (lower inner lip)
+    std::vector<int> anchor_vertices;           ///< always weight 0 (upper inner lip, corners)
     std::map<std::string, float> part_weights;  ///< fixed weight for a whole mesh part
 };
 
@@ -117,7 +117,8 @@ struct Channel {
 /// joined to the face: each of their vertices near the face follows the displacement of the
 /// nearest face vertices on the seam, fading to none at `radius` from it.
 struct SeamFollowers {
-    std::vector<std::string> parts;  ///< mesh parts that follow; empty when the mesh is a face alone
+    std::vector<std::string>
+        parts;  ///< mesh parts that follow; empty when the mesh is a face alone
     std::string anchor_part{"skin"};  ///< the part they follow
     float radius{3.5f};               ///< cm from the seam where following has faded out
 };
@@ -145,12 +146,12 @@ struct Wrinkles {
 
 /// Thrown for a rig file that cannot be used; the message names the file and the field.
 class RigError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
 class Rig {
-public:
+  public:
     /// Reads and validates a rig file, and the landmark file it names (relative to its folder).
     /// Throws RigError naming the file and the field.
     static Rig load(const std::filesystem::path& path);
@@ -169,7 +170,9 @@ public:
     /// that is the mean of several).
     const std::map<std::string, int>& landmarks() const { return landmarks_; }
     /// Every landmark's vertices (one, or several whose mean it is).
-    const std::map<std::string, std::vector<int>>& landmarkVertices() const { return landmark_sets_; }
+    const std::map<std::string, std::vector<int>>& landmarkVertices() const {
+        return landmark_sets_;
+    }
     /// Vertex index of a landmark; throws std::out_of_range naming it when absent.
     int landmark(std::string_view name) const;
     /// The landmark file this rig was read with ("" when its landmarks are inline or absent).
@@ -177,7 +180,8 @@ public:
 
     /// Lands every attachment on `mesh`: each point becomes its landmark's position (the mean of
     /// its vertices) plus its offset times the scale, and every length of every channel
-    /// (fall-offs, ellipse axes, depths, strengths, reaches, ramps) is multiplied by the scale.
+    /// (fall-offs, ellipse axes, depths, strengths, reaches, ramps, the followers' radius) is
+    /// multiplied by the scale.
     /// The scale is the distance between the two landmarks named by "scale_landmarks" on this
     /// mesh over "reference_span" (1 when the rig gives none). Idempotent per rig: a placed rig
     /// is placed again from its unplaced copy. Throws RigError naming a missing landmark.
@@ -199,7 +203,7 @@ public:
     /// Checks every vertex reference against a mesh; throws RigError when one is out of range.
     void validateAgainst(const Mesh& mesh) const;
 
-private:
+  private:
     std::vector<Channel> channels_;
     SeamFollowers followers_;
     Wrinkles wrinkles_;
@@ -212,8 +216,10 @@ private:
     bool placed_{true};
     float scale_{1.0f};
     std::vector<Channel> unplaced_;  ///< the channels as read, for placing again
+    float unplaced_followers_radius_{3.5f};
 
-    void readLandmarks(const nlohmann::json& landmarks, const std::string& origin, const std::string& field);
+    void readLandmarks(const nlohmann::json& landmarks, const std::string& origin,
+                       const std::string& field);
 };
 
 }  // namespace facsimile::face

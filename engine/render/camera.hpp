@@ -1,11 +1,10 @@
 #pragma once
 // An orbit camera around the face: pure maths, no OpenGL.
 
-#include <optional>
-#include <string_view>
-
 #include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
+#include <optional>
+#include <string_view>
 
 namespace facsimile::render {
 

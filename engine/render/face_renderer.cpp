@@ -1,15 +1,15 @@
 #include "render/face_renderer.hpp"
 
+#include <epoxy/gl.h>
+
 #include <algorithm>
 #include <cmath>
+#include <glm/geometric.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
-
-#include <epoxy/gl.h>
-#include <glm/geometric.hpp>
-#include <glm/gtc/type_ptr.hpp>
 
 #include "render/image_io.hpp"
 
@@ -169,7 +169,8 @@ GLuint compile(GLenum type, const char* source, const char* name) {
     if (!ok) {
         char log[2048];
         glGetShaderInfoLog(shader, sizeof log, nullptr, log);
-        throw std::runtime_error(std::string("face renderer: the ") + name + " shader failed: " + log);
+        throw std::runtime_error(std::string("face renderer: the ") + name +
+                                 " shader failed: " + log);
     }
     return shader;
 }
@@ -188,7 +189,8 @@ GLuint link(const char* vertex, const char* fragment, const char* name) {
     if (!ok) {
         char log[2048];
         glGetProgramInfoLog(program, sizeof log, nullptr, log);
-        throw std::runtime_error(std::string("face renderer: the ") + name + " program failed to link: " + log);
+        throw std::runtime_error(std::string("face renderer: the ") + name +
+                                 " program failed to link: " + log);
     }
     return program;
 }
@@ -200,10 +202,14 @@ struct LineVertex {
 
 glm::vec3 kindColour(face::ChannelKind kind) {
     switch (kind) {
-        case face::ChannelKind::Linear: return {0.95f, 0.35f, 0.30f};
-        case face::ChannelKind::Sphincter: return {0.35f, 0.75f, 0.95f};
-        case face::ChannelKind::Sheet: return {0.55f, 0.90f, 0.45f};
-        case face::ChannelKind::Jaw: return {0.95f, 0.80f, 0.30f};
+        case face::ChannelKind::Linear:
+            return {0.95f, 0.35f, 0.30f};
+        case face::ChannelKind::Sphincter:
+            return {0.35f, 0.75f, 0.95f};
+        case face::ChannelKind::Sheet:
+            return {0.55f, 0.90f, 0.45f};
+        case face::ChannelKind::Jaw:
+            return {0.95f, 0.80f, 0.30f};
     }
     return glm::vec3(1.0f);
 }
@@ -241,8 +247,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
                     addLine(lines, point(a0), point(a1), colour);
                 }
                 if (s.mode == face::SphincterMuscle::Mode::Eye) {
-                    addLine(lines, s.centre - s.major_axis * s.semi_major, s.centre + s.major_axis * s.semi_major,
-                            colour * 0.7f);
+                    addLine(lines, s.centre - s.major_axis * s.semi_major,
+                            s.centre + s.major_axis * s.semi_major, colour * 0.7f);
                 }
                 break;
             }
@@ -250,7 +256,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
                 const auto& s = c.sheet;
                 glm::vec3 along = s.edge - s.origin;
                 glm::vec3 edge_dir = glm::normalize(along);
-                glm::vec3 fibre = glm::normalize(-s.pull - glm::dot(-s.pull, edge_dir) * edge_dir) * s.fall_end;
+                glm::vec3 fibre =
+                    glm::normalize(-s.pull - glm::dot(-s.pull, edge_dir) * edge_dir) * s.fall_end;
                 addLine(lines, s.origin, s.edge, colour);
                 addLine(lines, s.edge, s.edge + fibre, colour);
                 addLine(lines, s.edge + fibre, s.origin + fibre, colour);
@@ -264,7 +271,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
             case face::ChannelKind::Jaw: {
                 const auto& j = c.jaw;
                 addLine(lines, j.pivot - j.axis * 8.0f, j.pivot + j.axis * 8.0f, colour);
-                addLine(lines, j.pivot - glm::vec3(0, 0.4f, 0), j.pivot + glm::vec3(0, 0.4f, 0), colour);
+                addLine(lines, j.pivot - glm::vec3(0, 0.4f, 0), j.pivot + glm::vec3(0, 0.4f, 0),
+                        colour);
                 break;
             }
         }
@@ -276,7 +284,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
 
 struct FaceRenderer::Gl {
     GLuint face_program = 0, line_program = 0, background_program = 0;
-    GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0, ebo = 0;
+    GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0,
+           ebo = 0;
     GLuint textured_vbo = 0;
     GLuint line_vao = 0, line_vbo = 0;
     GLuint background_vao = 0;
@@ -289,7 +298,8 @@ struct FaceRenderer::Gl {
         glDeleteProgram(face_program);
         glDeleteProgram(line_program);
         glDeleteProgram(background_program);
-        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo, heat_vbo, ebo, line_vbo, textured_vbo};
+        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo,
+                            heat_vbo,     ebo,        line_vbo,   textured_vbo};
         glDeleteBuffers(8, buffers);
         GLuint arrays[] = {face_vao, line_vao, background_vao};
         glDeleteVertexArrays(3, arrays);
@@ -298,7 +308,8 @@ struct FaceRenderer::Gl {
     }
 };
 
-FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(std::make_unique<Gl>()) {
+FaceRenderer::FaceRenderer(const face::FaceModel& model)
+    : model_(model), gl_(std::make_unique<Gl>()) {
     auto& g = *gl_;
     g.face_program = link(kFaceVertex, kFaceFragment, "face");
     g.line_program = link(kLineVertex, kLineFragment, "overlay");
@@ -306,8 +317,8 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
     const auto& mesh = model.mesh;
     glGenVertexArrays(1, &g.face_vao);
     glBindVertexArray(g.face_vao);
-    auto attribute = [](GLuint& vbo, GLuint location, int components, const void* data, std::size_t bytes,
-                        GLenum usage) {
+    auto attribute = [](GLuint& vbo, GLuint location, int components, const void* data,
+                        std::size_t bytes, GLenum usage) {
         glGenBuffers(1, &vbo);
         glBindBuffer(GL_ARRAY_BUFFER, vbo);
         glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(bytes), data, usage);
@@ -348,7 +359,8 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
     attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.triangles.size() * sizeof(glm::uvec3)),
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(mesh.triangles.size() * sizeof(glm::uvec3)),
                  mesh.triangles.data(), GL_STATIC_DRAW);
     g.index_count = static_cast<GLsizei>(mesh.triangles.size() * 3);
 
@@ -383,8 +395,8 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
         GLuint& texture = g.wrinkle_textures[g.wrinkle_count++];
         glGenTextures(1, &texture);
         glBindTexture(GL_TEXTURE_2D, texture);
-        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, map.width, map.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-                     map.rgba.data());
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, map.width, map.height, 0, GL_RGBA,
+                     GL_UNSIGNED_BYTE, map.rgba.data());
         glGenerateMipmap(GL_TEXTURE_2D);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -413,9 +425,11 @@ void FaceRenderer::setPose(std::span<const glm::vec3> positions, std::span<const
     }
     positions_.assign(positions.begin(), positions.end());
     glBindBuffer(GL_ARRAY_BUFFER, gl_->position_vbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(positions.size_bytes()), positions.data());
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(positions.size_bytes()),
+                    positions.data());
     glBindBuffer(GL_ARRAY_BUFFER, gl_->normal_vbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size_bytes()), normals.data());
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size_bytes()),
+                    normals.data());
 }
 
 std::vector<float> FaceRenderer::influenceMagnitudes(const face::FaceModel& model, int channel) {
@@ -438,22 +452,26 @@ std::vector<float> FaceRenderer::influenceMagnitudes(const face::FaceModel& mode
     return heat;
 }
 
-void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options, int width, int height) {
+void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options, int width,
+                        int height) {
     auto& g = *gl_;
     int heat_channel = options.heat_map ? options.selected_channel : -1;
     if (heat_channel != heat_channel_) {
         auto heat = influenceMagnitudes(model_, heat_channel);
         glBindBuffer(GL_ARRAY_BUFFER, g.heat_vbo);
-        glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(heat.size() * sizeof(float)), heat.data());
+        glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(heat.size() * sizeof(float)),
+                        heat.data());
         heat_channel_ = heat_channel;
     }
     glm::mat4 view = camera.view();
-    glm::mat4 projection = camera.projection(static_cast<float>(width) / static_cast<float>(std::max(height, 1)));
+    glm::mat4 projection =
+        camera.projection(static_cast<float>(width) / static_cast<float>(std::max(height, 1)));
 
     glDisable(GL_DEPTH_TEST);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glUseProgram(g.background_program);
-    glUniform3fv(glGetUniformLocation(g.background_program, "u_top"), 1, glm::value_ptr(options.background_top));
+    glUniform3fv(glGetUniformLocation(g.background_program, "u_top"), 1,
+                 glm::value_ptr(options.background_top));
     glUniform3fv(glGetUniformLocation(g.background_program, "u_bottom"), 1,
                  glm::value_ptr(options.background_bottom));
     glBindVertexArray(g.background_vao);
@@ -462,7 +480,8 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glUseProgram(g.face_program);
-    glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_view"), 1, GL_FALSE, glm::value_ptr(view));
+    glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_view"), 1, GL_FALSE,
+                       glm::value_ptr(view));
     glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_projection"), 1, GL_FALSE,
                        glm::value_ptr(projection));
     glUniform1i(glGetUniformLocation(g.face_program, "u_heat_map"), heat_channel >= 0 ? 1 : 0);
@@ -483,7 +502,8 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glUniform1iv(glGetUniformLocation(g.face_program, "u_wrinkles"), 2, samplers);
     glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_left"), 2, left);
     glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_right"), 2, right);
-    glUniform1f(glGetUniformLocation(g.face_program, "u_wrinkle_depth"), model_.rig.wrinkles().depth);
+    glUniform1f(glGetUniformLocation(g.face_program, "u_wrinkle_depth"),
+                model_.rig.wrinkles().depth);
     glUniform1i(glGetUniformLocation(g.face_program, "u_wrinkle_count"), g.wrinkle_count);
     for (int t = 0; t < 2; ++t) {
         glActiveTexture(GL_TEXTURE1 + t);
@@ -506,13 +526,14 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
         auto lines = overlayLines(model_.rig, options.selected_channel);
         glDisable(GL_DEPTH_TEST);
         glUseProgram(g.line_program);
-        glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_view"), 1, GL_FALSE, glm::value_ptr(view));
+        glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_view"), 1, GL_FALSE,
+                           glm::value_ptr(view));
         glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_projection"), 1, GL_FALSE,
                            glm::value_ptr(projection));
         glBindVertexArray(g.line_vao);
         glBindBuffer(GL_ARRAY_BUFFER, g.line_vbo);
-        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * sizeof(LineVertex)), lines.data(),
-                     GL_STREAM_DRAW);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * sizeof(LineVertex)),
+                     lines.data(), GL_STREAM_DRAW);
         glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(lines.size()));
     }
     glBindVertexArray(0);

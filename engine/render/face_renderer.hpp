@@ -6,11 +6,10 @@
 // setPose() whenever the deformed positions change, then draw() into a bound target.
 
 #include <filesystem>
+#include <glm/vec3.hpp>
 #include <memory>
 #include <span>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "face/face_model.hpp"
 #include "render/camera.hpp"
@@ -20,14 +19,14 @@ namespace facsimile::render {
 struct RenderOptions {
     bool wireframe = false;
     bool muscle_overlay = false;
-    bool heat_map = false;          ///< tint by the selected channel's influence
-    int selected_channel = -1;      ///< rig index; highlighted in the overlay, used by the heat map
+    bool heat_map = false;      ///< tint by the selected channel's influence
+    int selected_channel = -1;  ///< rig index; highlighted in the overlay, used by the heat map
     glm::vec3 background_top{0.23f, 0.25f, 0.29f};
     glm::vec3 background_bottom{0.09f, 0.10f, 0.12f};
 };
 
 class FaceRenderer {
-public:
+  public:
     /// `model` must outlive the renderer. Throws std::runtime_error when a shader fails to
     /// compile or the skin texture cannot be read (the message names it).
     explicit FaceRenderer(const face::FaceModel& model);
@@ -45,7 +44,7 @@ public:
     /// Per-vertex influence of a channel at activation 1, normalised to 0..1 (for the heat map).
     static std::vector<float> influenceMagnitudes(const face::FaceModel& model, int channel);
 
-private:
+  private:
     struct Gl;
     const face::FaceModel& model_;
     std::unique_ptr<Gl> gl_;

@@ -56,7 +56,7 @@ TEST_CASE("numbers a float cannot hold are refused, not converted") {
 TEST_CASE("vertex indices and versions beyond an int are refused") {
     CHECK(rigError(
               rigWith(linear("[0, 1]", "[1, 0, 0]"), R"("landmarks": {"nose": 4294967296}, )")) ==
-          "rig.json: landmarks.nose: must be a vertex index (a whole number >= 0)");
+          "rig.json: landmarks.nose: must be a vertex index (a whole number >= 0) or a list of them");
     CHECK(rigError(
               R"({"format": "facsimile.rig", "version": 18446744073709551615, "channels": [1]})") ==
           "rig.json: version: 18446744073709551615 was written by a newer facsimile (this one "

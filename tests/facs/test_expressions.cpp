@@ -40,23 +40,35 @@ AuLibrary smallLibrary() {
 
 }  // namespace
 
-TEST_CASE("the shipped expressions are Table 4's inputs plus neutral") {
+TEST_CASE(
+    "the shipped expressions are FACS's prototypes, neutral, and the paper's Table 4 inputs") {
     const ExpressionSet set = ExpressionSet::load(facs_test::dataDir() / "expressions.json");
     CHECK(set.names() == std::vector<std::string>{"neutral", "surprise", "fear", "disgust", "anger",
-                                                  "happiness", "sadness"});
+                                                  "happiness", "sadness", "contempt",
+                                                  "anger-closed", "table4-surprise", "table4-fear",
+                                                  "table4-disgust", "table4-anger",
+                                                  "table4-happiness", "table4-sadness"});
     CHECK(set.find("neutral")->expression.empty());
-    CHECK(formatPacket(set.find("surprise")->expression) == "{1,2,5,15,16,20,26}");
-    CHECK(formatPacket(set.find("fear")->expression) == "{1,2,4,5,15,20,26}");
-    CHECK(formatPacket(set.find("disgust")->expression) == "{2,4,9,15,17}");
-    CHECK(formatPacket(set.find("anger")->expression) == "{2,4,7,9,10,20,26}");
-    CHECK(formatPacket(set.find("happiness")->expression) == "{1,6,12,14}");
-    CHECK(formatPacket(set.find("sadness")->expression) == "{1,4,15,23}");
+    CHECK(formatFacs(set.find("surprise")->expression) == "1+2+5B+26");
+    CHECK(formatFacs(set.find("fear")->expression) == "1+2+4+5+7+20+26");
+    CHECK(formatFacs(set.find("disgust")->expression) == "9+15+16");
+    CHECK(formatFacs(set.find("anger")->expression) == "4+5B+7+10+23+25");
+    CHECK(formatFacs(set.find("anger-closed")->expression) == "4+5+7+23");
+    CHECK(formatFacs(set.find("happiness")->expression) == "6+12");
+    CHECK(formatFacs(set.find("sadness")->expression) == "1+4+15");
+    // The paper's packets, byte for byte as in its Table 5.
+    CHECK(formatPacket(set.find("table4-surprise")->expression) == "{1,2,5,15,16,20,26}");
+    CHECK(formatPacket(set.find("table4-fear")->expression) == "{1,2,4,5,15,20,26}");
+    CHECK(formatPacket(set.find("table4-disgust")->expression) == "{2,4,9,15,17}");
+    CHECK(formatPacket(set.find("table4-anger")->expression) == "{2,4,7,9,10,20,26}");
+    CHECK(formatPacket(set.find("table4-happiness")->expression) == "{1,6,12,14}");
+    CHECK(formatPacket(set.find("table4-sadness")->expression) == "{1,4,15,23}");
 }
 
 TEST_CASE("resolve takes an expression name in any case, or any notation") {
     const ExpressionSet set = ExpressionSet::load(facs_test::dataDir() / "expressions.json");
-    CHECK(set.resolve("Happiness") == parseExpression("1+6+12+14"));
-    CHECK(set.resolve("  SADNESS ") == parseExpression("1,4,15,23"));
+    CHECK(set.resolve("Happiness") == parseExpression("6+12"));
+    CHECK(set.resolve("  TABLE4-SADNESS ") == parseExpression("1,4,15,23"));
     CHECK(set.resolve("{1,6,12,14}") == parseExpression("1+6+12+14"));
     CHECK(set.resolve("L12C+26") == parseExpression("L12C+26"));
     CHECK(set.resolve("neutral").empty());
@@ -69,7 +81,9 @@ TEST_CASE("resolve takes an expression name in any case, or any notation") {
         CHECK(error.position() == 1);
         CHECK(error.reason() ==
               "unknown expression \"joy\" (known: neutral, surprise, fear, disgust, anger, "
-              "happiness, sadness)");
+              "happiness, sadness, contempt, anger-closed, table4-surprise, table4-fear, "
+              "table4-disgust, "
+              "table4-anger, table4-happiness, table4-sadness)");
     }
     try {
         set.resolve("1+99");

@@ -1,10 +1,10 @@
 // The shipped AU library, on the shipped face: each calibrated AU moves the landmarks the way
 // its FACS description says (measured on the deformed mesh, not on the recorded numbers).
 
+#include <doctest/doctest.h>
+
 #include <cmath>
 #include <string>
-
-#include <doctest/doctest.h>
 
 #include "face/face_model.hpp"
 #include "facs/evaluate.hpp"
@@ -15,9 +15,10 @@ using namespace facsimile;
 namespace {
 
 struct Face {
-    face::FaceModel model = face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
-    facs::AuLibrary library =
-        facs::AuLibrary::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/au_library.json", facs::fromRig(model.rig));
+    face::FaceModel model =
+        face::FaceModel::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/face/rig.json");
+    facs::AuLibrary library = facs::AuLibrary::load(
+        std::string(FACSIMILE_TEST_DATA_DIR) + "/au_library.json", facs::fromRig(model.rig));
 };
 
 const Face& shipped() {
@@ -33,13 +34,17 @@ struct Shape {
     }
 };
 
-Shape restShape() { return Shape{shipped().model.mesh.positions}; }
+Shape restShape() {
+    return Shape{shipped().model.mesh.positions};
+}
 
 Shape shapeOf(int au) {
     const auto& face = shipped();
-    REQUIRE_MESSAGE(face.library.find(au), "AU " << au << " is not calibrated in data/au_library.json");
+    REQUIRE_MESSAGE(face.library.find(au),
+                    "AU " << au << " is not calibrated in data/au_library.json");
     facs::Expression expression{{{au, 1.0f, facs::Side::Both}}};
-    facs::Evaluation result = facs::evaluate(expression, face.library, nullptr, facs::MixerKind::Average);
+    facs::Evaluation result =
+        facs::evaluate(expression, face.library, nullptr, facs::MixerKind::Average);
     std::vector<float> activations = facs::toRigOrder(result.muscles, face.model.rig);
     Shape shape;
     std::vector<glm::vec3> normals;
@@ -61,7 +66,8 @@ constexpr float kVisible = 0.1f;  // cm
 }  // namespace
 
 TEST_CASE("the shipped library calibrates Table 1's AUs plus 11, 25, 27, 43 and 45") {
-    for (int au : {1, 2, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 20, 23, 25, 26, 27, 43, 45}) {
+    for (int au :
+         {1, 2, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 20, 23, 25, 26, 27, 43, 45}) {
         CAPTURE(au);
         CHECK(shipped().library.find(au));
     }
@@ -71,7 +77,8 @@ TEST_CASE("AU1 raises the inner brow more than the outer; AU2 the reverse") {
     Shape rest = restShape(), au1 = shapeOf(1), au2 = shapeOf(2);
     for (const char* side : {"left", "right"}) {
         CAPTURE(side);
-        std::string inner = std::string("inner_brow_") + side, outer = std::string("outer_brow_") + side;
+        std::string inner = std::string("inner_brow_") + side,
+                    outer = std::string("outer_brow_") + side;
         CHECK(browRise(au1, rest, inner.c_str()) > kVisible);
         CHECK(browRise(au1, rest, inner.c_str()) > browRise(au1, rest, outer.c_str()) + 0.05f);
         CHECK(browRise(au2, rest, outer.c_str()) > kVisible);
@@ -127,7 +134,9 @@ TEST_CASE("AU17 raises the lower lip; AU16 lowers it") {
 
 TEST_CASE("AU20 stretches the mouth sideways; AU23 narrows it") {
     Shape rest = restShape();
-    auto width = [](const Shape& s) { return s.at("lip_corner_left").x - s.at("lip_corner_right").x; };
+    auto width = [](const Shape& s) {
+        return s.at("lip_corner_left").x - s.at("lip_corner_right").x;
+    };
     CHECK(width(shapeOf(20)) > width(rest) + 2 * kVisible);
     CHECK(width(shapeOf(23)) < width(rest) - 2 * kVisible);
 }
@@ -142,4 +151,127 @@ TEST_CASE("AU25 parts the lips; AU26 and AU27 drop the jaw, 27 further") {
     CHECK(chin26 > 0.8f);
     CHECK(chin27 > chin26 + 0.5f);
     CHECK(gap(shapeOf(26)) > 0.5f);
+}
+
+namespace {
+
+// What one AU at E must do to one named landmark, in millimetres on the shipped head (1 cm of the
+// mesh is 10 mm of a face of average size: the eye corners are 89 mm apart). Each row is an
+// appearance change from the FACS Manual's description of the AU.
+enum class Along { Up, Down, Outward, Inward, Forward, Back };
+
+struct Movement {
+    int au;
+    const char* landmark;
+    Along along;
+    float at_least_mm;
+};
+
+float movedMm(const Shape& s, const Shape& rest, const char* landmark, Along along) {
+    const glm::vec3 d = s.at(landmark) - rest.at(landmark);
+    const float side = rest.at(landmark).x >= 0.0f ? 1.0f : -1.0f;  // +x is the subject's left
+    switch (along) {
+        case Along::Up:
+            return 10.0f * d.y;
+        case Along::Down:
+            return -10.0f * d.y;
+        case Along::Outward:
+            return 10.0f * d.x * side;
+        case Along::Inward:
+            return -10.0f * d.x * side;
+        case Along::Forward:
+            return 10.0f * d.z;
+        case Along::Back:
+            return -10.0f * d.z;
+    }
+    return 0.0f;
+}
+
+const Movement kMovements[] = {
+    {1, "inner_brow_left", Along::Up, 4.0f},
+    {1, "inner_brow_right", Along::Up, 4.0f},
+    {2, "outer_brow_left", Along::Up, 3.5f},
+    {2, "outer_brow_right", Along::Up, 3.5f},
+    {4, "inner_brow_left", Along::Down, 2.5f},
+    {4, "inner_brow_right", Along::Down, 2.5f},
+    {4, "inner_brow_left", Along::Inward, 1.5f},
+    {4, "inner_brow_right", Along::Inward, 1.5f},
+    {5, "upper_eyelid_left", Along::Up, 1.5f},
+    {5, "upper_eyelid_right", Along::Up, 1.5f},
+    {6, "lower_eyelid_left", Along::Up, 1.5f},
+    {6, "infraorbital_left", Along::Up, 1.5f},
+    {6, "infraorbital_right", Along::Up, 1.5f},
+    {7, "lower_eyelid_left", Along::Up, 2.0f},
+    {7, "lower_eyelid_right", Along::Up, 2.0f},
+    {9, "nose_wing_left", Along::Up, 1.5f},
+    {9, "inner_brow_left", Along::Down, 1.0f},
+    {9, "upper_lip", Along::Up, 1.0f},
+    {10, "upper_lip", Along::Up, 2.5f},
+    {10, "philtrum", Along::Up, 1.5f},
+    {11, "upper_lip_lateral_left", Along::Up, 0.5f},
+    {11, "upper_lip_lateral_right", Along::Up, 0.5f},
+    {12, "lip_corner_left", Along::Up, 3.0f},
+    {12, "lip_corner_right", Along::Up, 3.0f},
+    {12, "lip_corner_left", Along::Outward, 2.0f},
+    {13, "lip_corner_left", Along::Up, 3.0f},
+    {14, "lip_corner_left", Along::Back, 1.0f},
+    {14, "lip_corner_left", Along::Outward, 0.5f},
+    {15, "lip_corner_left", Along::Down, 2.0f},
+    {15, "lip_corner_right", Along::Down, 2.0f},
+    {16, "lower_lip", Along::Down, 2.5f},
+    {17, "lower_lip", Along::Up, 1.5f},
+    {17, "chin_boss", Along::Up, 1.5f},
+    {18, "lip_corner_left", Along::Inward, 3.0f},
+    {18, "upper_lip", Along::Forward, 1.0f},
+    {20, "lip_corner_left", Along::Outward, 3.0f},
+    {20, "lip_corner_right", Along::Outward, 3.0f},
+    {22, "upper_lip", Along::Up, 1.0f},
+    {22, "lower_lip", Along::Down, 1.0f},
+    {22, "lower_lip", Along::Forward, 0.5f},
+    {23, "upper_lip", Along::Down, 1.0f},
+    {23, "lower_lip", Along::Up, 1.0f},
+    {24, "upper_lip", Along::Down, 1.0f},
+    {24, "lower_lip", Along::Up, 1.0f},
+    {25, "lower_inner_lip", Along::Down, 1.0f},
+    {26, "chin", Along::Down, 12.0f},
+    {27, "chin", Along::Down, 25.0f},
+    {28, "upper_lip", Along::Back, 2.0f},
+    {28, "lower_lip", Along::Back, 2.0f},
+    {41, "upper_eyelid_left", Along::Down, 1.5f},
+    {41, "upper_eyelid_right", Along::Down, 1.5f},
+    {42, "upper_eyelid_left", Along::Down, 2.5f},
+    {43, "upper_eyelid_left", Along::Down, 3.0f},
+    {44, "lower_eyelid_left", Along::Up, 2.0f},
+    {45, "upper_eyelid_right", Along::Down, 3.0f},
+    {46, "upper_eyelid_left", Along::Down, 3.0f},
+};
+
+}  // namespace
+
+TEST_CASE("every calibrated AU at E moves its landmarks the FACS way by a stated amount") {
+    Shape rest = restShape();
+    for (const Movement& m : kMovements) {
+        const float moved = movedMm(shapeOf(m.au), rest, m.landmark, m.along);
+        INFO("AU " << m.au << ": " << std::string(m.landmark) << " moved " << moved
+                   << " mm, at least " << m.at_least_mm);
+        CHECK(moved >= m.at_least_mm);
+    }
+}
+
+TEST_CASE("every single AU the library calibrates has a geometric check") {
+    for (int au = 1; au <= 64; ++au) {
+        if (!shipped().library.find(au)) continue;
+        bool checked = false;
+        for (const Movement& m : kMovements) checked = checked || m.au == au;
+        CAPTURE(au);
+        CHECK(checked);
+    }
+}
+
+TEST_CASE("AU 43, 45 and 46 close the eye; AU 46 only the left one (a wink)") {
+    const float open = eyeOpening(restShape());
+    CHECK(eyeOpening(shapeOf(43)) < 0.05f);
+    Shape wink = shapeOf(46);
+    CHECK(wink.at("upper_eyelid_left").y - wink.at("lower_eyelid_left").y < 0.03f);
+    CHECK(wink.at("upper_eyelid_right").y - wink.at("lower_eyelid_right").y > 0.4f * open);
 }

@@ -64,7 +64,7 @@ TEST_CASE("bad FACS text gives the position and the reason and keeps the face") 
 TEST_CASE("named presets resolve to their AU sets") {
     auto state = stateWithLibrary();
     ui::ComposerPanel composer;
-    composer.setText(state, "happiness");
+    composer.setText(state, "table4-happiness");
     CHECK(facs::formatFacs(state.composed) == "1+6+12+14");
     REQUIRE(state.evaluation);
     // AUs the library does not calibrate are reported, not silently dropped.
