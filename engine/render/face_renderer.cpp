@@ -57,7 +57,7 @@ uniform sampler2D u_wrinkles[2];
 uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
 uniform vec4 u_wrinkle_right[2];
 uniform float u_wrinkle_depth;    // cm of relief at weight 1
-uniform int u_wrinkle_count;      // textures in use: 0 (no creases), 1 or 2
+uniform int u_wrinkle_active[2]; // 1 where a texture has a layer with weight above zero
 uniform int u_heat_map;
 uniform int u_flat_colour;
 uniform vec3 u_colour;
@@ -66,17 +66,14 @@ vec3 heatRamp(float t) {
     return clamp(vec3(1.6 * t, 1.6 * t * (1.0 - t) * 2.0, 1.0 - 1.8 * t), 0.0, 1.0);
 }
 // Relief of the active creases at uv, in cm: each layer's height map (0.5 = flat) times its
-// weight on this side of the face, blended across the midline.
+// weight on this side of the face, blended across the midline. A texture none of whose layers
+// is active is not sampled.
 float wrinkleHeight(vec2 uv) {
     float side = smoothstep(0.49, 0.51, uv.x);
     float h = 0.0;
-    for (int t = 0; t < 2; ++t) {
-        if (t >= u_wrinkle_count) break;
-        vec4 w = mix(u_wrinkle_right[t], u_wrinkle_left[t], side);
-        vec4 texel = t == 0 ? texture(u_wrinkles[0], uv) : texture(u_wrinkles[1], uv);
-        h += dot(texel - 0.5, w) * 2.0;
-    }
-    return h * u_wrinkle_depth;
+    if (u_wrinkle_active[0] == 1) h += dot(texture(u_wrinkles[0], uv) - 0.5, mix(u_wrinkle_right[0], u_wrinkle_left[0], side));
+    if (u_wrinkle_active[1] == 1) h += dot(texture(u_wrinkles[1], uv) - 0.5, mix(u_wrinkle_right[1], u_wrinkle_left[1], side));
+    return 2.0 * h * u_wrinkle_depth;
 }
 void main() {
     if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
@@ -85,17 +82,13 @@ void main() {
     albedo = pow(albedo, vec3(2.2));
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
-    if (u_wrinkle_count > 0 && v_textured > 0.999) {
+    if ((u_wrinkle_active[0] == 1 || u_wrinkle_active[1] == 1) && v_textured > 0.999) {
         // Bump mapping without tangents (surface gradient from screen-space derivatives): the
-        // height's gradient in uv, taken by central differences, is carried to the screen by
-        // dFdx/dFdy of uv, then to the surface by the derivatives of the position.
-        const float e = 1.0 / 512.0;
+        // height's change across a pixel, taken by the derivative instructions on one sample,
+        // is carried to the surface by the derivatives of the position. One sample per texture
+        // keeps llvmpipe at the suite's frame rate; 4x multisampling smooths the steps.
         float h = wrinkleHeight(v_uv);
-        float dhdu = (wrinkleHeight(v_uv + vec2(e, 0.0)) - wrinkleHeight(v_uv - vec2(e, 0.0))) / (2.0 * e);
-        float dhdv = (wrinkleHeight(v_uv + vec2(0.0, e)) - wrinkleHeight(v_uv - vec2(0.0, e))) / (2.0 * e);
-        vec2 duv_dx = dFdx(v_uv), duv_dy = dFdy(v_uv);
-        float dhdx = dhdu * duv_dx.x + dhdv * duv_dx.y;
-        float dhdy = dhdu * duv_dy.x + dhdv * duv_dy.y;
+        float dhdx = dFdx(h), dhdy = dFdy(h);
         vec3 dpdx = dFdx(v_position), dpdy = dFdy(v_position);
         vec3 r1 = cross(dpdy, n), r2 = cross(n, dpdx);
         float det = dot(dpdx, r1);
@@ -504,7 +497,12 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_right"), 2, right);
     glUniform1f(glGetUniformLocation(g.face_program, "u_wrinkle_depth"),
                 model_.rig.wrinkles().depth);
-    glUniform1i(glGetUniformLocation(g.face_program, "u_wrinkle_count"), g.wrinkle_count);
+    GLint active[2] = {0, 0};
+    for (int slot = 0; slot < 8; ++slot) {
+        if ((left[slot] > 0.0f || right[slot] > 0.0f) && slot / 4 < g.wrinkle_count)
+            active[slot / 4] = 1;
+    }
+    glUniform1iv(glGetUniformLocation(g.face_program, "u_wrinkle_active"), 2, active);
     for (int t = 0; t < 2; ++t) {
         glActiveTexture(GL_TEXTURE1 + t);
         glBindTexture(GL_TEXTURE_2D, g.wrinkle_textures[t]);
@@ -513,7 +511,13 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glBindVertexArray(g.face_vao);
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
+    // Every part is a surface seen from one side (the skull, the eyeballs, the teeth, the inside of
+    // the mouth), so back faces are culled: on a software rasteriser half the head's triangles
+    // would otherwise be shaded and then hidden.
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
     glDrawElements(GL_TRIANGLES, g.index_count, GL_UNSIGNED_INT, nullptr);
+    glDisable(GL_CULL_FACE);
     glDisable(GL_POLYGON_OFFSET_FILL);
     if (options.wireframe) {
         glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
