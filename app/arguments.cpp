@@ -79,6 +79,36 @@ int parseStepHundredths(double step) {
     return static_cast<int>(std::lround(hundredths));
 }
 
+std::string_view serverFlag(stream::ServerField field) {
+    switch (field) {
+        case stream::ServerField::Host:
+            return "--host";
+        case stream::ServerField::Port:
+            return "--port";
+        case stream::ServerField::Window:
+            return "--window";
+        case stream::ServerField::Rate:
+            return "--rate";
+        case stream::ServerField::MaxClients:
+            return "--max-clients";
+        case stream::ServerField::AckTimeout:
+            return "--ack-timeout";
+        case stream::ServerField::Mode:
+            return "--mode";
+        case stream::ServerField::Tolerance:
+            return "--tolerance";
+        case stream::ServerField::Step:
+            return "--step";
+        case stream::ServerField::MaxInterval:
+            return "--max-interval";
+    }
+    return "a setting";
+}
+
+std::string describeServerProblems(const std::vector<stream::ServerProblem>& problems) {
+    return stream::describeAll(problems, serverFlag);
+}
+
 std::optional<facs::ExpressionSet> loadExpressionNames(const std::string& explicit_path) {
     const std::filesystem::path path = explicit_path.empty() ? facs::defaultExpressionsPath()
                                                              : std::filesystem::path(explicit_path);

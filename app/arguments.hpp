@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "facs/expressions.hpp"
+#include "stream/encoding.hpp"
 #include "stream/extension.hpp"
 
 namespace facsimile::app {
@@ -29,6 +30,11 @@ stream::StreamMode parseStreamModeArgument(const std::string& text);
 /// --step in intensity units (0.02) -> whole hundredths (2); refuses what is not a whole number
 /// of hundredths. The range is checked with the encoder's other settings (stream::validate).
 int parseStepHundredths(double step);
+
+/// Each server and encoder setting as `serve` and `encode` name it: its flag ("--max-clients").
+std::string_view serverFlag(stream::ServerField field);
+/// Every problem, each under its flag, "; "-separated.
+std::string describeServerProblems(const std::vector<stream::ServerProblem>& problems);
 
 /// The named expressions scripts may use: `explicit_path` (--expressions FILE), else the shipped
 /// file if present (nullopt when it is not).

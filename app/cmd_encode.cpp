@@ -20,6 +20,7 @@
 #include "facs/expressions.hpp"
 #include "facs/notation.hpp"
 #include "stream/encoding.hpp"
+#include "stream/number_format.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::app {
@@ -62,10 +63,6 @@ std::vector<double> parseTolerances(const std::string& text) {
     return values;
 }
 
-double round3(double value) {
-    return std::round(value * 1000.0) / 1000.0;
-}
-
 nlohmann::ordered_json reportJson(const std::string& origin, const stream::EncodingReport& r,
                                   double overhead) {
     const double overhead_bytes = overhead * static_cast<double>(r.packets());
@@ -82,21 +79,22 @@ nlohmann::ordered_json reportJson(const std::string& origin, const stream::Encod
         json["step"] = r.settings.step_hundredths / 100.0;
     json["frames"] = r.frames;
     json["au_channels"] = r.channels;
-    json["duration_s"] = round3(r.duration_seconds);
+    json["duration_s"] = stream::roundToMilliseconds(r.duration_seconds);
     json["packets"] = r.packets();
     json["bytes"] = r.bytes();
-    json["bits_per_second"] = std::round(r.bitsPerSecond() * 10.0) / 10.0;
+    json["bits_per_second"] = stream::roundTo(r.bitsPerSecond(), 1);
     json["data_packets"] = r.data_packets;
     json["data_bytes"] = r.data_bytes;
     json["control_packets"] = r.control_packets;
     json["control_bytes"] = r.control_bytes;
     json["bytes_per_data_packet"] =
-        r.data_packets ? round3(static_cast<double>(r.data_bytes) / r.data_packets) : 0.0;
-    json["mean_abs_error"] = std::round(r.fidelity.mean_abs_error * 1e5) / 1e5;
-    json["max_abs_error"] = std::round(r.fidelity.max_abs_error * 1e5) / 1e5;
-    json["p95_abs_error"] = std::round(r.fidelity.p95_abs_error * 1e5) / 1e5;
+        r.data_packets ? stream::roundTo(static_cast<double>(r.data_bytes) / r.data_packets, 3)
+                       : 0.0;
+    json["mean_abs_error"] = stream::roundTo(r.fidelity.mean_abs_error, 5);
+    json["max_abs_error"] = stream::roundTo(r.fidelity.max_abs_error, 5);
+    json["p95_abs_error"] = stream::roundTo(r.fidelity.p95_abs_error, 5);
     json["error_samples"] = r.fidelity.samples;
-    json["max_key_interval_s"] = round3(r.max_key_interval_seconds);
+    json["max_key_interval_s"] = stream::roundToMilliseconds(r.max_key_interval_seconds);
     json["overhead"] = {
         {"bytes_per_packet", overhead},
         {"assumption",
@@ -105,7 +103,7 @@ nlohmann::ordered_json reportJson(const std::string& origin, const stream::Encod
         {"bytes", overhead_bytes},
         {"total_bytes", static_cast<double>(r.bytes()) + overhead_bytes},
         {"bits_per_second_with_overhead",
-         std::round(r.bitsPerSecondWithOverhead(overhead) * 10.0) / 10.0},
+         stream::roundTo(r.bitsPerSecondWithOverhead(overhead), 1)},
     };
     json["upstream"] = {
         {"packets", r.upstream_packets},
@@ -178,8 +176,9 @@ void runEncode(const EncodeArguments& args) {
         settings.tolerance = tolerance;
         settings.step_hundredths = step_hundredths;
         settings.max_interval = args.max_interval;
-        if (const std::vector<std::string> problems = stream::validate(settings); !problems.empty())
-            throw CommandError(problems.front());
+        if (const std::vector<stream::ServerProblem> problems = stream::validate(settings);
+            !problems.empty())
+            throw CommandError(describeServerProblems(problems));
         reports.push_back(stream::encodeStream(source, track, settings));
     }
     if (args.json) {

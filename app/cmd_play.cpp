@@ -57,16 +57,42 @@ struct PlayArguments {
 constexpr auto kReconnectDelay = std::chrono::seconds(1);
 constexpr int kMaxReconnects = 1000;
 
-/// The command-line flag of each Figure 4 field, for messages.
-std::string flagOf(const std::string& field) {
-    if (field == "Buffer Size") return "--buffer";
-    if (field == "Player Buffer Size") return "--player-buffer";
-    if (field == "Player Speed") return "--speed";
-    if (field == "Server Buffer Threshold") return "--threshold";
-    if (field == "Use Co-Occurrence Rules") return "--rules";
-    if (field == "Extensions") return "--extensions";
-    if (field == "Silence Timeout") return "--silence-timeout";
-    return "";
+/// Each settings field as the command line names it: its flag.
+std::string_view flagOf(stream::PlayerField field) {
+    switch (field) {
+        case stream::PlayerField::Scheme:
+        case stream::PlayerField::Host:
+        case stream::PlayerField::Port:
+            return "ADDRESS";
+        case stream::PlayerField::BufferSize:
+            return "--buffer";
+        case stream::PlayerField::PlayerBufferSize:
+            return "--player-buffer";
+        case stream::PlayerField::Speed:
+            return "--speed";
+        case stream::PlayerField::Threshold:
+            return "--threshold";
+        case stream::PlayerField::Rules:
+            return "--rules";
+        case stream::PlayerField::Mixer:
+            return "--mixer";
+        case stream::PlayerField::Link:
+            return "the link speed";
+        case stream::PlayerField::Extensions:
+            return "--extensions";
+        case stream::PlayerField::SilenceTimeout:
+            return "--silence-timeout";
+        case stream::PlayerField::Library:
+            return "--library";
+        case stream::PlayerField::Continuation:
+            return "the face to continue";
+    }
+    return "a setting";
+}
+
+/// Every problem, each under its flag.
+std::string describeProblems(const std::vector<stream::SettingsProblem>& problems) {
+    return stream::describeAll(problems, flagOf);
 }
 
 stream::PlayerResources loadResources(const PlayArguments& args, const face::FaceModel& model) {
@@ -147,12 +173,13 @@ void printSummary(const stream::PlayerSnapshot& s, const stream::PlayerSettings&
 }
 
 void runPlay(PlayArguments& args) {
-    stream::HostPort address;
+    stream::SourceAddress address;
     try {
-        address = stream::parseHostPort(args.address);
+        address = stream::parseSourceAddress(args.address);
     } catch (const std::invalid_argument& error) {
         throw CommandError(std::string("play: ") + error.what());
     }
+    args.settings.scheme = address.scheme;
     args.settings.host = address.host;
     args.settings.port = address.port;
     const std::optional<facs::MixerKind> mixer = facs::parseMixerKind(args.mixer);
@@ -177,15 +204,8 @@ void runPlay(PlayArguments& args) {
     if (args.reconnect < 0 || args.reconnect > kMaxReconnects)
         throw CommandError("--reconnect " + std::to_string(args.reconnect) + " is outside 0.." +
                            std::to_string(kMaxReconnects));
-    if (const auto problems = stream::validate(args.settings); !problems.empty()) {
-        std::string message;
-        for (const stream::SettingsProblem& problem : problems) {
-            const std::string flag = flagOf(problem.field);
-            message += (message.empty() ? "" : "; ") + problem.message +
-                       (flag.empty() ? "" : " (" + flag + ")");
-        }
-        throw CommandError(message);
-    }
+    if (const auto problems = stream::validate(args.settings); !problems.empty())
+        throw CommandError(describeProblems(problems));
     // Parsed even without --frames, so a bad --size is reported before connecting.
     const ImageSize size = parseImageSize(args.size);
 
@@ -211,7 +231,12 @@ void runPlay(PlayArguments& args) {
     const auto frame_step = std::chrono::duration_cast<stream::Clock::duration>(
         std::chrono::duration<double>(1.0 / args.fps));
 
-    auto player = std::make_unique<stream::Player>(args.settings, std::move(resources), clock);
+    std::unique_ptr<stream::Player> player;
+    try {
+        player = std::make_unique<stream::Player>(args.settings, std::move(resources), clock);
+    } catch (const stream::SettingsError& error) {
+        throw CommandError(describeProblems(error.problems()));
+    }
     g_interrupted = false;
     auto previous_int = std::signal(SIGINT, onInterrupt);
     auto previous_term = std::signal(SIGTERM, onInterrupt);
@@ -238,7 +263,8 @@ void runPlay(PlayArguments& args) {
     auto reconnect = [&]() -> bool {
         const stream::PlayerSnapshot ended = player->snapshot();
         printNewLog(ended, printed, args.verbose);
-        if (args.reconnect == 0 || interrupted || ended.connection != stream::ConnectionState::Failed)
+        if (args.reconnect == 0 || interrupted ||
+            ended.connection != stream::ConnectionState::Failed)
             return false;
         if (ended.counters.packets_received > 0) reconnects_left = args.reconnect;
         if (reconnects_left == 0) {
@@ -331,7 +357,8 @@ void addPlayCommand(CLI::App& app) {
         "with --frames; prints the Table 5 statistics at the end");
     command
         ->add_option("ADDRESS", args->address,
-                     "[HOST:]PORT of the server, e.g. 9999 or 10.0.0.2:9999")
+                     "[SCHEME://][HOST:]PORT of the server, e.g. 9999, 10.0.0.2:9999 or "
+                     "tcp://10.0.0.2:9999 (tcp, the paper's protocol, is the default scheme)")
         ->required();
     command
         ->add_option("--buffer", args->settings.buffer_size,

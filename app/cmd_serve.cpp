@@ -92,6 +92,8 @@ void runServe(ServeArguments& args) {
         server.stop();
     } catch (const stream::ServerError& error) {
         pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+        if (!error.problems().empty())
+            throw CommandError("cannot serve: " + describeServerProblems(error.problems()));
         throw CommandError(error.what());
     }
     pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);

@@ -17,10 +17,11 @@ function(facsimile_test name folder)
   target_link_libraries(${name} PRIVATE doctest::doctest ${ARGN})
   target_compile_definitions(${name} PRIVATE ${FACSIMILE_TEST_DEFINES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # A test case whose prerequisite is absent exits with 77 (tests/skip.hpp): ctest says Skipped.
   if(name IN_LIST FACSIMILE_GL_TEST_TARGETS)
-    doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl)
+    doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl SKIP_RETURN_CODE 77)
   else()
-    doctest_discover_tests(${name} TEST_PREFIX "${folder}: ")
+    doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES SKIP_RETURN_CODE 77)
   endif()
 endfunction()
 # Tests that open OpenGL (EGL or GLX on Mesa) carry the label `gl`: Mesa unloads its driver when
@@ -64,6 +65,9 @@ endif()
 # refuse bad input with a message naming what is wrong and a non-zero exit.
 set(FACSIMILE_EXE $<TARGET_FILE:facsimile>)
 set(EXPECT_FAILURE ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
+# Tests matched by their output run through check_exit.sh, which prints a line that fails them
+# (see the loop at the end) when the command exits non-zero.
+set(CHECK_EXIT ${CMAKE_CURRENT_SOURCE_DIR}/check_exit.sh)
 add_test(NAME "app: the suite opens, draws frames and saves a screenshot"
          COMMAND ${FACSIMILE_EXE} --quit-after-frames 3 --screenshot ${CMAKE_CURRENT_BINARY_DIR}/suite-smoke.png)
 # The suite keeps its settings in the user's configuration folder; tests get their own.
@@ -76,7 +80,12 @@ add_test(NAME "app: render draws the neutral face"
 add_test(NAME "app: render with muscles, a view and overlays"
          COMMAND ${FACSIMILE_EXE} render --muscles "Left_Zygomatic_Major=1.2,Right_Zygomatic_Major=1.2,Jaw=0.4"
                  --view three-quarter --wireframe --overlay -o ${CMAKE_CURRENT_BINARY_DIR}/smile.png --size 320x240)
-add_test(NAME "app: rig lists the channels" COMMAND ${FACSIMILE_EXE} rig)
+# The wrapper itself: the right words from a command that failed are a failure.
+add_test(NAME "tests: an output-matched command that exits non-zero fails"
+         COMMAND ${CHECK_EXIT} sh -c "echo the right words; exit 3")
+set_tests_properties("tests: an output-matched command that exits non-zero fails" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "the right words" WILL_FAIL TRUE)
+add_test(NAME "app: rig lists the channels" COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} rig)
 set_tests_properties("app: rig lists the channels" PROPERTIES
                      PASS_REGULAR_EXPRESSION "Left_Orbicularis_Oculi +sphincter +0..1")
 add_test(NAME "app: render refuses an unknown muscle"
@@ -90,13 +99,13 @@ add_test(NAME "app: render refuses a bad view"
 add_test(NAME "app: render into a missing folder says why"
          COMMAND ${EXPECT_FAILURE} "no/such/folder/x.png" ${FACSIMILE_EXE} render -o /no/such/folder/x.png)
 add_test(NAME "app: blend shows the rules that fired"
-         COMMAND ${FACSIMILE_EXE} blend surprise)
+         COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} blend surprise)
 set_tests_properties("app: blend shows the rules that fired" PROPERTIES
                      PASS_REGULAR_EXPRESSION "input:  1\\+2\\+5\\+15\\+16\\+20\\+26.*rule: .*source: .*output: ")
 add_test(NAME "app: blend refuses a number that is not a FACS code"
          COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} blend "1+2+99")
 add_test(NAME "app: mix prints every channel as JSON"
-         COMMAND ${FACSIMILE_EXE} mix "{1,6,12,14}" --mixer maximum --no-rules --json)
+         COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} mix "{1,6,12,14}" --mixer maximum --no-rules --json)
 set_tests_properties("app: mix prints every channel as JSON" PROPERTIES
                      PASS_REGULAR_EXPRESSION "\"muscles\": \\{.*\"Jaw\": .*\"Right_Zygomatic_Major\"")
 add_test(NAME "app: mix refuses an unknown mixer"
@@ -106,18 +115,18 @@ add_test(NAME "app: mix refuses a broken library naming the file"
 add_test(NAME "app: render an expression by name"
          COMMAND ${FACSIMILE_EXE} render happiness -o ${CMAKE_CURRENT_BINARY_DIR}/happiness.png --size 320x240)
 add_test(NAME "app: render a batch of stimuli with a contact sheet"
-         COMMAND ${FACSIMILE_EXE} render --batch ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt
+         COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} render --batch ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt
                  --out-dir ${CMAKE_CURRENT_BINARY_DIR}/batch --size 160x120)
 set_tests_properties("app: render a batch of stimuli with a contact sheet" PROPERTIES
                      PASS_REGULAR_EXPRESSION "contact_sheet.png \\(7 stimuli\\)")
 add_test(NAME "app: serve and play the six basic expressions end to end"
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
+         COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --speed 20)
 set_tests_properties("app: serve and play the six basic expressions end to end" PROPERTIES
                      PASS_REGULAR_EXPRESSION "\"packets_played\": 7")
 if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   add_test(NAME "app: serve and play the real OpenFace clip end to end"
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
+           COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
                    ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv --speed 40)
   set_tests_properties("app: serve and play the real OpenFace clip end to end" PROPERTIES
                        PASS_REGULAR_EXPRESSION "\"packets_played\": 490")
@@ -126,29 +135,29 @@ endif()
 if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   set(OPENFACE_CLIP ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   add_test(NAME "app: encode the real clip in keyframes: under 2 kbit/s, mean miss under 0.05"
-           COMMAND ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.1 --json)
+           COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.1 --json)
   set_tests_properties("app: encode the real clip in keyframes: under 2 kbit/s, mean miss under 0.05" PROPERTIES
                        PASS_REGULAR_EXPRESSION "\"bits_per_second\": 1?[0-9]?[0-9]?[0-9]\\.[0-9].*\"mean_abs_error\": 0\\.0[0-4]")
   add_test(NAME "app: encode prints the curve of bit rate against error"
-           COMMAND ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.05,0.1,0.2)
+           COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.05,0.1,0.2)
   set_tests_properties("app: encode prints the curve of bit rate against error" PROPERTIES
                        PASS_REGULAR_EXPRESSION "0\\.05 .*\n *0\\.1 .*\n *0\\.2 ")
   foreach(mode changes keyframes)
     add_test(NAME "app: serve and play the real clip in the ${mode} extension"
-             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE} ${OPENFACE_CLIP}
+             COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE} ${OPENFACE_CLIP}
                      --extensions ${mode})
     set_tests_properties("app: serve and play the real clip in the ${mode} extension" PROPERTIES
                          ENVIRONMENT "SERVE_OPTIONS=--mode ${mode} --rate 250"
                          PASS_REGULAR_EXPRESSION "\"stream_mode\": \"${mode}\".*\"errors\": 0")
   endforeach()
   add_test(NAME "app: bench --quick measures every figure"
-           COMMAND ${FACSIMILE_EXE} bench --quick --clip ${OPENFACE_CLIP})
+           COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} bench --quick --clip ${OPENFACE_CLIP})
   set_tests_properties("app: bench --quick measures every figure" PROPERTIES TIMEOUT 60
                        ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
                        PASS_REGULAR_EXPRESSION "ratio.*shipped.*fps.*suite.*p50.*window.*kept up")
 endif()
 add_test(NAME "app: encode a script at a rate"
-         COMMAND ${FACSIMILE_EXE} encode ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode changes --rate 4)
+         COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} encode ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode changes --rate 4)
 set_tests_properties("app: encode a script at a rate" PROPERTIES PASS_REGULAR_EXPRESSION "7 frames, .* AU channels")
 add_test(NAME "app: encode says a script needs a rate"
          COMMAND ${EXPECT_FAILURE} "give it a rate (--rate HZ)" ${FACSIMILE_EXE} encode
@@ -166,8 +175,11 @@ add_test(NAME "app: bench refuses an unknown part"
 add_test(NAME "app: play says when it cannot connect"
          COMMAND ${EXPECT_FAILURE} "cannot connect to 127.0.0.1:1" ${FACSIMILE_EXE} play 1)
 add_test(NAME "app: play checks the Figure 4 fields"
-         COMMAND ${EXPECT_FAILURE} "Player Buffer Size 20 is larger than Buffer Size 10"
+         COMMAND ${EXPECT_FAILURE} "--player-buffer 20 is larger than --buffer 10"
                  ${FACSIMILE_EXE} play 9999 --buffer 10 --player-buffer 20)
+add_test(NAME "app: play refuses a source scheme it does not know"
+         COMMAND ${EXPECT_FAILURE} "unknown source scheme 'nats' (known: tcp)" ${FACSIMILE_EXE} play
+                 nats://127.0.0.1:4222)
 add_test(NAME "app: serve refuses a script line that is not FACS"
          COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} serve
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_script.txt --port 0)
@@ -178,7 +190,7 @@ add_test(NAME "app: serve refuses a connection limit of 0"
          COMMAND ${EXPECT_FAILURE} "--max-clients 0 is outside 1..10000" ${FACSIMILE_EXE} serve
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --port 0 --max-clients 0)
 add_test(NAME "app: play refuses a negative silence timeout"
-         COMMAND ${EXPECT_FAILURE} "Silence Timeout -1 s is outside 0..3600 s (0 never times out) (--silence-timeout)"
+         COMMAND ${EXPECT_FAILURE} "--silence-timeout -1 s is outside 0..3600 s (0 never times out)"
                  ${FACSIMILE_EXE} play 9999 --silence-timeout -1)
 add_test(NAME "app: play refuses a negative --reconnect"
          COMMAND ${EXPECT_FAILURE} "--reconnect -1 is outside 0..1000" ${FACSIMILE_EXE} play 9999
@@ -190,16 +202,22 @@ add_test(NAME "app: play --reconnect plays on after the server restarts"
 # The libFuzzer harnesses, replayed over their seed corpora and past findings (tests/fuzz).
 add_subdirectory(fuzz)
 
-# Everything that draws with OpenGL (see FACSIMILE_GL_TEST_TARGETS above). Under the
-# sanitizers, a test that passes by its output alone (PASS_REGULAR_EXPRESSION ignores the exit
-# status) still fails on a sanitizer report.
+# Everything that draws with OpenGL (see FACSIMILE_GL_TEST_TARGETS above). A test that passes by
+# its output (PASS_REGULAR_EXPRESSION ignores the exit status) also fails when its command exits
+# non-zero, and under the sanitizers on a sanitizer report.
 get_property(all_tests DIRECTORY PROPERTY TESTS)
 foreach(test_name ${all_tests})
   if(test_name MATCHES "^app: (render|the suite|bench)" OR test_name MATCHES "^bench: rendering")
     set_property(TEST "${test_name}" APPEND PROPERTY LABELS gl)
   endif()
+  # A test matched by its output fails when its command failed (tests/check_exit.sh).
+  get_property(pass_pattern TEST "${test_name}" PROPERTY PASS_REGULAR_EXPRESSION)
+  if(pass_pattern)
+    set_property(TEST "${test_name}" APPEND PROPERTY FAIL_REGULAR_EXPRESSION
+                 "check_exit: the command failed with exit status")
+  endif()
   if(FACSIMILE_SANITIZE)
-    set_property(TEST "${test_name}" PROPERTY FAIL_REGULAR_EXPRESSION
+    set_property(TEST "${test_name}" APPEND PROPERTY FAIL_REGULAR_EXPRESSION
                  "ERROR: AddressSanitizer|ERROR: LeakSanitizer|WARNING: ThreadSanitizer|runtime error: ")
   endif()
 endforeach()

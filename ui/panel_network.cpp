@@ -57,6 +57,18 @@ void NetworkPanel::drawSettings(SuiteState& state) {
         if (ImGui::IsItemHovered())
             ImGui::SetTooltip("A script (one expression a line) or an OpenFace 2.x CSV to serve");
     } else {
+        // The key-frame source by URL scheme, from the registry: tcp is the paper's protocol.
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(ImGui::GetFontSize() * 5);
+        if (ImGui::BeginCombo("Source", s.scheme.c_str())) {
+            for (const stream::KeyFrameSourceKind& kind : stream::keyFrameSourceKinds()) {
+                if (ImGui::Selectable(std::string(kind.scheme).c_str(), s.scheme == kind.scheme))
+                    s.scheme = std::string(kind.scheme);
+                if (ImGui::IsItemHovered())
+                    ImGui::SetTooltip("%s", std::string(kind.description).c_str());
+            }
+            ImGui::EndCombo();
+        }
         ImGui::SameLine();
         ImGui::SetNextItemWidth(ImGui::GetFontSize() * 9);
         if (ImGui::InputText("IP Address", host_, sizeof host_)) s.host = host_;
@@ -81,12 +93,14 @@ void NetworkPanel::drawSettings(SuiteState& state) {
     drawStreamMode();
     if (running) ImGui::EndDisabled();
 
-    auto problems = stream::validate(s);
+    // Each problem under the field's label on this panel.
+    std::vector<std::string> problems;
+    for (const auto& problem : stream::validate(s))
+        problems.push_back(problem.describe(figure4Label));
     for (const auto& problem : stream::validate(session_.encoding))
-        problems.push_back({"Stream mode", problem});
-    for (const auto& p : problems)
-        ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s: %s", p.field.c_str(),
-                           p.message.c_str());
+        problems.push_back(problem.describe(serverFieldLabel));
+    for (const auto& problem : problems)
+        ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "%s", problem.c_str());
     if (running || !problems.empty()) ImGui::BeginDisabled();
     if (ImGui::Button("START")) session_.start(state);
     if (running || !problems.empty()) ImGui::EndDisabled();
@@ -173,20 +187,35 @@ void NetworkPanel::drawLog() {
                             static_cast<unsigned long long>(snap.log_dropped));
     }
     ImGui::BeginChild("##log", ImVec2(0, 0), true, ImGuiWindowFlags_HorizontalScrollbar);
-    for (const auto& entry : snap.log) {
+    auto lineOf = [](const stream::LogEntry& entry) {
         const char* arrow = entry.direction == stream::LogDirection::Received ? "<-"
                             : entry.direction == stream::LogDirection::Sent   ? "->"
                                                                               : "  ";
-        char line[64];
-        std::snprintf(line, sizeof line, "%8.3f %s ", entry.seconds, arrow);
-        std::string text = line + entry.text;
-        if (!filter_.PassFilter(text.c_str())) continue;
-        ImVec4 colour = ImGui::GetStyleColorVec4(ImGuiCol_Text);
-        if (entry.kind == stream::LogKind::Error) colour = ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
-        if (entry.kind == stream::LogKind::Control) colour = ImVec4(0.55f, 0.75f, 1.0f, 1.0f);
-        if (entry.kind == stream::LogKind::Info)
-            colour = ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled);
-        ImGui::TextColored(colour, "%s", text.c_str());
+        char prefix[64];
+        std::snprintf(prefix, sizeof prefix, "%8.3f %s ", entry.seconds, arrow);
+        return prefix + entry.text;
+    };
+    // Which lines pass the filter; without one, every line (and none is formatted to find out).
+    const bool filtering = filter_.IsActive();
+    shown_.clear();
+    if (filtering)
+        for (std::size_t i = 0; i < snap.log.size(); ++i)
+            if (filter_.PassFilter(lineOf(snap.log[i]).c_str())) shown_.push_back(i);
+    const int count = static_cast<int>(filtering ? shown_.size() : snap.log.size());
+    // Only the lines in view are formatted and drawn.
+    ImGuiListClipper clipper;
+    clipper.Begin(count);
+    while (clipper.Step()) {
+        for (int row = clipper.DisplayStart; row < clipper.DisplayEnd; ++row) {
+            const auto& entry = snap.log[filtering ? shown_[static_cast<std::size_t>(row)]
+                                                   : static_cast<std::size_t>(row)];
+            ImVec4 colour = ImGui::GetStyleColorVec4(ImGuiCol_Text);
+            if (entry.kind == stream::LogKind::Error) colour = ImVec4(1.0f, 0.45f, 0.4f, 1.0f);
+            if (entry.kind == stream::LogKind::Control) colour = ImVec4(0.55f, 0.75f, 1.0f, 1.0f);
+            if (entry.kind == stream::LogKind::Info)
+                colour = ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled);
+            ImGui::TextColored(colour, "%s", lineOf(entry).c_str());
+        }
     }
     if (auto_scroll_ && ImGui::GetScrollY() >= ImGui::GetScrollMaxY() - 1.0f)
         ImGui::SetScrollHereY(1.0f);

@@ -1,5 +1,6 @@
 #include "ui/stream_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "stream/source.hpp"
@@ -9,10 +10,17 @@ namespace facsimile::ui {
 
 PausableClock::time_point PausableClock::now() const {
     auto real = std::chrono::steady_clock::now();
+    std::lock_guard lock(mutex_);
     return (paused_ ? paused_at_ : real) - paused_total_;
 }
 
+bool PausableClock::paused() const {
+    std::lock_guard lock(mutex_);
+    return paused_;
+}
+
 void PausableClock::setPaused(bool paused) {
+    std::lock_guard lock(mutex_);
     if (paused == paused_) return;
     auto real = std::chrono::steady_clock::now();
     if (paused) {
@@ -23,14 +31,80 @@ void PausableClock::setPaused(bool paused) {
     paused_ = paused;
 }
 
+std::string_view figure4Label(stream::PlayerField field) {
+    switch (field) {
+        case stream::PlayerField::Scheme:
+            return "Source";
+        case stream::PlayerField::Host:
+            return "IP Address";
+        case stream::PlayerField::Port:
+            return "Port";
+        case stream::PlayerField::BufferSize:
+            return "Buffer Size";
+        case stream::PlayerField::PlayerBufferSize:
+            return "Player Buffer Size";
+        case stream::PlayerField::Speed:
+            return "Player Speed";
+        case stream::PlayerField::Threshold:
+            return "Server Buffer Threshold";
+        case stream::PlayerField::Rules:
+            return "Use Co-Occurrence Rules";
+        case stream::PlayerField::Mixer:
+            return "Mixer";
+        case stream::PlayerField::Link:
+            return "Link";
+        case stream::PlayerField::Extensions:
+            return "Stream mode";
+        case stream::PlayerField::SilenceTimeout:
+            return "Silence Timeout";
+        case stream::PlayerField::Library:
+            return "AU library";
+        case stream::PlayerField::Continuation:
+            return "Reconnect";
+    }
+    return "Setting";
+}
+
+std::string_view serverFieldLabel(stream::ServerField field) {
+    switch (field) {
+        case stream::ServerField::Host:
+            return "Demo server address";
+        case stream::ServerField::Port:
+            return "Demo server port";
+        case stream::ServerField::Window:
+            return "Demo server window";
+        case stream::ServerField::Rate:
+            return "Demo pace (Player Speed)";
+        case stream::ServerField::MaxClients:
+            return "Demo server clients";
+        case stream::ServerField::AckTimeout:
+            return "Demo server acknowledgement timeout";
+        case stream::ServerField::Mode:
+            return "Stream mode";
+        case stream::ServerField::Tolerance:
+            return "Tolerance";
+        case stream::ServerField::Step:
+            return "Step";
+        case stream::ServerField::MaxInterval:
+            return "Max interval";
+    }
+    return "Setting";
+}
+
 namespace {
 
-/// One status line for a failure to start or reconnect.
+/// One status line for a failure to start or reconnect, each field by its panel label.
 std::string startFailure(const char* what, const std::exception& error) {
     std::string message = std::string("Cannot ") + what + ":";
     if (const auto* settings = dynamic_cast<const stream::SettingsError*>(&error)) {
         for (const auto& problem : settings->problems())
-            message += " " + problem.field + ": " + problem.message + ";";
+            message += " " + problem.describe(figure4Label) + ";";
+        return message;
+    }
+    if (const auto* server = dynamic_cast<const stream::ServerError*>(&error);
+        server && !server->problems().empty()) {
+        for (const auto& problem : server->problems())
+            message += " " + problem.describe(serverFieldLabel) + ";";
         return message;
     }
     return message + " " + error.what();
@@ -38,8 +112,35 @@ std::string startFailure(const char* what, const std::exception& error) {
 
 }  // namespace
 
+StreamSession::~StreamSession() {
+    stop();
+    // The window has closed: waiting here freezes nothing the user sees. Each player's stop
+    // waits at most about 0.5 s for {-4}, longer only while a host name resolves.
+    for (Retired& retired : retiring_) retired.player.reset();  // each player before its server
+    retiring_.clear();
+}
+
+void StreamSession::retire(std::unique_ptr<stream::Player> player,
+                           std::unique_ptr<stream::Server> server) {
+    if (player) player->requestStop();
+    if (!player && !server) return;
+    retiring_.push_back({std::move(player), std::move(server)});
+    reap();
+}
+
+void StreamSession::reap() {
+    std::erase_if(retiring_, [](Retired& retired) {
+        if (retired.player && !retired.player->done()) return false;
+        retired.player.reset();  // its thread has ended: no wait
+        // The demo server's thread only closes sockets by now: it ends at once.
+        if (retired.server) retired.server->stop();
+        return true;
+    });
+}
+
 bool StreamSession::start(SuiteState& state) {
     stop();
+    snapshot_ = {};
     received_rate_.clear();
     try {
         // The fields stay as the user typed them; the player gets them with the offered mode
@@ -61,12 +162,14 @@ bool StreamSession::start(SuiteState& state) {
                 server_settings.rate_hz = 1000.0 / settings.speed_ms;
             demo_ = std::make_unique<stream::Server>(std::move(source), server_settings);
             demo_->start();
+            player_settings.scheme = "tcp";  // the demo server speaks the paper's protocol
             player_settings.host = "127.0.0.1";
             player_settings.port = demo_->port();
         }
         stream::PlayerResources resources{state.library, state.data.rules, state.data.expressions};
         player_ = std::make_unique<stream::Player>(player_settings, std::move(resources), clock_);
         player_->start();
+        player_->refresh(snapshot_);
         clock_.setPaused(false);
         state.setStatus("Connecting to " +
                         stream::formatHostPort(player_settings.host, player_settings.port) +
@@ -75,8 +178,7 @@ bool StreamSession::start(SuiteState& state) {
     } catch (const std::exception& e) {
         state.setStatus(startFailure("start", e), true);
     }
-    player_.reset();
-    demo_.reset();
+    retire(std::move(player_), std::move(demo_));
     return false;
 }
 
@@ -125,8 +227,8 @@ bool StreamSession::reconnect(SuiteState& state) {
     try {
         std::unique_ptr<stream::Player> next = player_->reconnect();
         next->start();
-        player_ = std::move(next);
-        snapshot_ = player_->snapshot();
+        retire(std::exchange(player_, std::move(next)), nullptr);
+        player_->refresh(snapshot_);
         clock_.setPaused(false);
         state.setStatus("Reconnecting to " + snapshot_.server + " (session " +
                         std::to_string(snapshot_.session) + ")");
@@ -138,13 +240,8 @@ bool StreamSession::reconnect(SuiteState& state) {
 }
 
 void StreamSession::stop() {
-    if (player_) {
-        player_->stop();
-        snapshot_ = player_->snapshot();
-    }
-    player_.reset();
-    if (demo_) demo_->stop();
-    demo_.reset();
+    if (player_) player_->requestStop();
+    retire(std::move(player_), std::move(demo_));
     clock_.setPaused(false);
 }
 
@@ -166,10 +263,16 @@ void StreamSession::togglePause() {
 }
 
 void StreamSession::update(SuiteState& state) {
+    // A stopped session's last words (stopped, what it discarded) still reach the panels.
+    if (!player_ && !retiring_.empty() && retiring_.back().player)
+        retiring_.back().player->refresh(snapshot_);
+    reap();
     if (!player_) return;
     const stream::PlaybackFrame& frame = player_->update();
     auto previous = snapshot_.connection;
-    snapshot_ = player_->snapshot();
+    player_->refresh(snapshot_);
+    // Progress moves every frame without a new version; the controller's own value is current.
+    snapshot_.interpolation_progress = frame.progress;
     received_rate_.add(
         std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(),
         snapshot_.counters.bytes_received);

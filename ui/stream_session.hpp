@@ -3,12 +3,18 @@
 // server (the six basic expressions on loopback, so START works on a fresh install), and a clock
 // the user can pause (Space) without stopping the network: the reader keeps receiving and flow
 // control does the rest. Main thread only; the player's own reader thread never reaches here.
+//
+// Nothing here waits for a network thread: STOP, START, RECONNECT and quitting ask the player to
+// stop and retire it (with its demo server); update() reaps retired players once their threads
+// have ended. Only the destructor waits (bounded by the player's stop), after the window closed.
 
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -22,18 +28,25 @@ namespace facsimile::ui {
 
 struct SuiteState;
 
-/// Steady time that stands still while paused.
+/// Steady time that stands still while paused. Thread-safe, as a Clock must be: the main thread
+/// pauses it while any thread may read it.
 class PausableClock final : public stream::Clock {
   public:
     time_point now() const override;
     void setPaused(bool paused);
-    bool paused() const { return paused_; }
+    bool paused() const;
 
   private:
+    mutable std::mutex mutex_;
     bool paused_ = false;
     time_point paused_at_{};
     duration paused_total_{0};
 };
+
+/// Each player settings field as the Network panel labels it (the paper's Figure 4 names).
+std::string_view figure4Label(stream::PlayerField field);
+/// Each demo server setting as the Network panel labels it.
+std::string_view serverFieldLabel(stream::ServerField field);
 
 /// The rate of a growing byte count over a sliding window of the last `window` seconds.
 class RateWindow {
@@ -54,6 +67,12 @@ class RateWindow {
 
 class StreamSession {
   public:
+    StreamSession() = default;
+    /// Stops every session and waits for their threads (bounded by the player's stop).
+    ~StreamSession();
+    StreamSession(const StreamSession&) = delete;
+    StreamSession& operator=(const StreamSession&) = delete;
+
     stream::PlayerSettings settings;
     bool use_demo_server = true;  ///< serve a stream from inside the suite, on loopback
     bool demo_loop = true;
@@ -72,6 +91,7 @@ class StreamSession {
     /// Starts the demo server when asked, then the player. Problems (bad settings, a port in
     /// use) are reported in the status bar and returned as false.
     bool start(SuiteState& state);
+    /// Asks the session to stop and retires it; returns at once.
     void stop();
     /// After a session that failed (a dead or restarted server, a silence timeout): a new session
     /// to the same server, starting from the face the failed one shows now, its log saying so.
@@ -83,8 +103,11 @@ class StreamSession {
     void togglePause();
     bool paused() const { return clock_.paused(); }
     bool active() const { return player_ != nullptr; }
+    /// Stopped players (with their demo servers) whose threads have not ended yet.
+    std::size_t retiring() const { return retiring_.size(); }
 
-    /// Advances playback and, while a session runs, puts the player's face on the sliders.
+    /// Advances playback and, while a session runs, puts the player's face on the sliders;
+    /// reaps retired players whose threads have ended.
     void update(SuiteState& state);
     const stream::PlayerSnapshot& snapshot() const { return snapshot_; }
     /// What the connection has carried from the server over the last 5 s, headers not counted.
@@ -96,9 +119,19 @@ class StreamSession {
     std::vector<stream::ClientStatus> demoClients() const;
 
   private:
+    /// A stopped session on its way out: the player first, then its demo server.
+    struct Retired {
+        std::unique_ptr<stream::Player> player;
+        std::unique_ptr<stream::Server> server;
+    };
+    void retire(std::unique_ptr<stream::Player> player, std::unique_ptr<stream::Server> server);
+    void reap();
+
     PausableClock clock_;
     std::unique_ptr<stream::Server> demo_;
     std::unique_ptr<stream::Player> player_;
+    std::vector<Retired> retiring_;
+    /// The player's published state, brought up to date each frame with Player::refresh.
     stream::PlayerSnapshot snapshot_;
     RateWindow received_rate_;
 };

@@ -209,6 +209,8 @@ int runSuite(const SuiteOptions& options) {
             }
             glfwSwapBuffers(window);
         }
+        // Gone from the screen before the stream's threads are waited for (at most ~0.5 s).
+        glfwHideWindow(window);
         stream.stop();
         Settings settings = shell.captureSettings();
         settings.network = stream.preferences();

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "stream/interpolation.hpp"
+#include "stream/number_format.hpp"
 #include "stream/protocol.hpp"
 
 namespace facsimile::stream {
@@ -22,13 +23,6 @@ bool overlaps(facs::Side a, facs::Side b) {
 
 bool channelLess(const AuChannel& a, const AuChannel& b) {
     return a.au != b.au ? a.au < b.au : static_cast<int>(a.side) < static_cast<int>(b.side);
-}
-
-/// The shortest text that reads back as `value`: "0.1", "60", "2".
-std::string shortest(double value) {
-    std::array<char, 32> buffer{};
-    const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-    return error == std::errc() ? std::string(buffer.data(), end) : std::to_string(value);
 }
 
 Clock::duration toDuration(double seconds) {
@@ -46,11 +40,23 @@ class EncoderBase : public StreamEncoder {
                std::optional<double> base_seconds) override {
         holds_.clear();
         applyChanges(holds_, player_holds);
+        for (const facs::AuActivation& unit : holds_) channelOf(unit);
         refreshPlayer();
         base_seconds_ = base_seconds;
     }
 
+    using StreamEncoder::push;
+    void push(double seconds, const std::vector<facs::AuActivation>& aus,
+              std::vector<std::string>& out) final {
+        for (const facs::AuActivation& unit : aus) channelOf(unit);
+        std::vector<float> values(channels_.size(), 0.0f);
+        for (const facs::AuActivation& unit : aus) values[channelOf(unit)] = unit.intensity;
+        push(seconds, std::span<const float>(values), out);
+    }
+
   protected:
+    /// A channel was inserted at `index`: per-channel state of the encoder shifts up from there.
+    virtual void channelInserted(std::size_t index) = 0;
     /// The intensity the wire carries for `value`: the nearest multiple of the step, in
     /// hundredths.
     int quantise(float value) const {
@@ -79,12 +85,25 @@ class EncoderBase : public StreamEncoder {
     }
 
     const EncoderSettings settings_;
-    const std::vector<AuChannel> channels_;
-    std::vector<float> player_;  ///< what the player holds, per channel
+    std::vector<AuChannel> channels_;  ///< ascending; grows as AU-set frames bring new ones
+    std::vector<float> player_;        ///< what the player holds, per channel
     std::optional<double> base_seconds_;
     bool sent_any_ = false;
 
   private:
+    /// The index of `unit`'s channel, inserted in order (at 0 in the past) if it is new.
+    std::size_t channelOf(const facs::AuActivation& unit) {
+        const AuChannel channel{unit.au, unit.side};
+        const auto at = std::lower_bound(channels_.begin(), channels_.end(), channel, channelLess);
+        const auto index = static_cast<std::size_t>(at - channels_.begin());
+        if (at != channels_.end() && *at == channel) return index;
+        channels_.insert(at, channel);
+        player_.insert(player_.begin() + static_cast<std::ptrdiff_t>(index), 0.0f);
+        refreshPlayer();
+        channelInserted(index);
+        return index;
+    }
+
     /// The AUs of a timed frame for `changes`. A frame names each AU at most once per side, and
     /// never both sides and one side of the same AU (the notation forbids it); when the changes
     /// of one AU would, the frame writes that AU's whole new state instead: both sides if they
@@ -143,6 +162,7 @@ class EncoderBase : public StreamEncoder {
 class ChangesEncoder final : public EncoderBase {
   public:
     using EncoderBase::EncoderBase;
+    using EncoderBase::push;
 
     void push(double seconds, std::span<const float> values,
               std::vector<std::string>& out) override {
@@ -163,12 +183,15 @@ class ChangesEncoder final : public EncoderBase {
     void finish(std::vector<std::string>&) override {}
 
   private:
+    void channelInserted(std::size_t) override {}
+
     std::optional<double> skipped_seconds_;
 };
 
 class KeyframesEncoder final : public EncoderBase {
   public:
     using EncoderBase::EncoderBase;
+    using EncoderBase::push;
 
     void start(const std::vector<facs::AuActivation>& player_holds,
                std::optional<double> base_seconds) override {
@@ -206,6 +229,13 @@ class KeyframesEncoder final : public EncoderBase {
     }
 
   private:
+    void channelInserted(std::size_t index) override {
+        for (Frame& frame : segment_)
+            frame.values.insert(frame.values.begin() + static_cast<std::ptrdiff_t>(index), 0.0f);
+        for (auto& change : plan_.changes)
+            if (change.first >= index) ++change.first;
+    }
+
     /// Rounding in the sum of frame intervals must not force an extra key frame.
     static constexpr double kIntervalSlackSeconds = 1e-9;
 
@@ -329,18 +359,53 @@ AuTrack trackOf(const StreamSource& source, std::vector<double> seconds) {
     return track;
 }
 
-std::vector<std::string> validate(const EncoderSettings& settings) {
-    std::vector<std::string> problems;
+std::string_view serverFieldName(ServerField field) {
+    switch (field) {
+        case ServerField::Host:
+            return "host";
+        case ServerField::Port:
+            return "port";
+        case ServerField::Window:
+            return "window";
+        case ServerField::Rate:
+            return "rate";
+        case ServerField::MaxClients:
+            return "max clients";
+        case ServerField::AckTimeout:
+            return "acknowledgement timeout";
+        case ServerField::Mode:
+            return "mode";
+        case ServerField::Tolerance:
+            return "tolerance";
+        case ServerField::Step:
+            return "step";
+        case ServerField::MaxInterval:
+            return "max interval";
+    }
+    return "setting";
+}
+
+std::string describeProblems(const std::vector<ServerProblem>& problems) {
+    return describeAll(problems, serverFieldName);
+}
+
+std::vector<ServerProblem> validate(const EncoderSettings& settings) {
+    std::vector<ServerProblem> problems;
     if (!(settings.tolerance > 0.0 && settings.tolerance <= 1.0))
-        problems.push_back("--tolerance " + shortest(settings.tolerance) +
-                           " is outside (0, 1] (intensity units)");
+        problems.push_back(
+            {ServerField::Tolerance,
+             shortestNumber(settings.tolerance) + " is outside (0, 1] (intensity units)",
+             std::nullopt});
     if (settings.step_hundredths < 1 || settings.step_hundredths > 100)
-        problems.push_back("--step " + shortest(settings.step_hundredths / 100.0) +
-                           " is outside 0.01..1 in whole hundredths");
+        problems.push_back({ServerField::Step,
+                            shortestNumber(settings.step_hundredths / 100.0) +
+                                " is outside 0.01..1 in whole hundredths",
+                            std::nullopt});
     if (!(settings.max_interval > 0.0 &&
           settings.max_interval <= EncoderSettings::kMaxIntervalSeconds))
-        problems.push_back("--max-interval " + shortest(settings.max_interval) +
-                           " is outside (0, 60] seconds");
+        problems.push_back({ServerField::MaxInterval,
+                            shortestNumber(settings.max_interval) + " is outside (0, 60] seconds",
+                            std::nullopt});
     return problems;
 }
 
@@ -359,8 +424,8 @@ void applyChanges(std::vector<facs::AuActivation>& state,
 
 std::unique_ptr<StreamEncoder> makeEncoder(const EncoderSettings& settings,
                                            std::vector<AuChannel> channels) {
-    if (const std::vector<std::string> problems = validate(settings); !problems.empty())
-        throw std::invalid_argument("invalid encoder settings: " + problems.front());
+    if (const std::vector<ServerProblem> problems = validate(settings); !problems.empty())
+        throw std::invalid_argument("invalid encoder settings: " + describeProblems(problems));
     std::sort(channels.begin(), channels.end(), channelLess);
     switch (settings.mode) {
         case StreamMode::Changes:
@@ -488,8 +553,8 @@ double EncodingReport::bitsPerSecondWithOverhead(double overhead_bytes) const {
 
 EncodingReport encodeStream(const StreamSource& source, const AuTrack& track,
                             const EncoderSettings& settings) {
-    if (const std::vector<std::string> problems = validate(settings); !problems.empty())
-        throw std::invalid_argument(problems.front());
+    if (const std::vector<ServerProblem> problems = validate(settings); !problems.empty())
+        throw std::invalid_argument(describeProblems(problems));
     if (track.frameCount() != source.frames.size())
         throw std::invalid_argument("the track does not belong to the source");
     EncodingReport report;

@@ -29,6 +29,7 @@
 #include "facs/notation.hpp"
 #include "stream/clock.hpp"
 #include "stream/extension.hpp"
+#include "stream/field_problem.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::stream {
@@ -72,8 +73,29 @@ struct EncoderSettings {
     static constexpr double kMaxIntervalSeconds = 60.0;
 };
 
-/// Problems with `settings`, one sentence each naming the command-line flag; empty when usable.
-std::vector<std::string> validate(const EncoderSettings& settings);
+/// The fields of ServerSettings and EncoderSettings that validation can blame (the encoder's are
+/// also `facsimile encode`'s).
+enum class ServerField {
+    Host,
+    Port,
+    Window,
+    Rate,
+    MaxClients,
+    AckTimeout,
+    Mode,
+    Tolerance,
+    Step,
+    MaxInterval,
+};
+/// The engine's own name of a field, the settings member in words ("max clients"): for messages
+/// of callers without names of their own (ServerError::what(), std::invalid_argument).
+std::string_view serverFieldName(ServerField field);
+using ServerProblem = FieldProblem<ServerField>;
+/// "NAME MESSAGE; NAME MESSAGE", in the engine's own names.
+std::string describeProblems(const std::vector<ServerProblem>& problems);
+
+/// Problems with `settings`; empty when usable.
+std::vector<ServerProblem> validate(const EncoderSettings& settings);
 
 /// Applies a timed frame's AUs to the AU set a player holds, the player's rule: each AU replaces
 /// every unit of the same code on an overlapping side (a both-sides AU overlaps L and R), and an
@@ -89,18 +111,24 @@ class StreamEncoder {
     /// (nullopt: nothing yet, the neutral face). Call once, before push().
     virtual void start(const std::vector<facs::AuActivation>& player_holds,
                        std::optional<double> base_seconds) = 0;
-    /// The next frame (times non-decreasing; `values` in the track's channel order): appends the
-    /// packets to send now to `out`.
+    /// The next frame (times non-decreasing; `values` in the order of the encoder's channels):
+    /// appends the packets to send now to `out`.
     virtual void push(double seconds, std::span<const float> values,
+                      std::vector<std::string>& out) = 0;
+    /// The next frame as an AU set, as frames arrive from a live source: an (AU, side) the
+    /// encoder has not seen becomes a new channel, at 0 in every earlier frame. The packets are
+    /// the same as if the channel had been known from the start.
+    virtual void push(double seconds, const std::vector<facs::AuActivation>& aus,
                       std::vector<std::string>& out) = 0;
     /// The source has ended: appends what is still owed (the keyframes encoder's last key).
     virtual void finish(std::vector<std::string>& out) = 0;
 };
 
-/// An encoder for `settings.mode` (changes or keyframes) over `channels`. Throws
-/// std::invalid_argument for Full (paper packets need no encoder) or invalid settings.
+/// An encoder for `settings.mode` (changes or keyframes) over `channels` (more are added as
+/// AU-set frames bring them). Throws std::invalid_argument for Full (paper packets need no
+/// encoder) or invalid settings.
 std::unique_ptr<StreamEncoder> makeEncoder(const EncoderSettings& settings,
-                                           std::vector<AuChannel> channels);
+                                           std::vector<AuChannel> channels = {});
 
 /// A decoding problem in a stream: a timed frame before an accept, a time going backwards.
 class DecodeError : public std::runtime_error {

@@ -162,16 +162,4 @@ std::string hundredthsToken(int au, facs::Side side, int hundredths) {
     return token;
 }
 
-std::string formatMilliseconds(double seconds) {
-    const long long ms = std::llround(std::clamp(seconds, 0.0, kMaxSeconds) * 1000.0);
-    std::string text = std::to_string(ms / 1000);
-    if (const long long fraction = ms % 1000; fraction != 0) {
-        std::string digits = std::to_string(fraction);
-        digits.insert(0, 3 - digits.size(), '0');
-        while (digits.back() == '0') digits.pop_back();
-        text += "." + digits;
-    }
-    return text;
-}
-
 }  // namespace facsimile::stream

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "facs/notation.hpp"
+#include "stream/number_format.hpp"
 
 namespace facsimile::stream {
 
@@ -70,7 +71,5 @@ std::string timedPacket(double seconds, const std::vector<facs::AuActivation>& a
 int toHundredths(double intensity);
 /// The token for one AU at `hundredths`/100: "12", "12B", "L12:.35", "12:0".
 std::string hundredthsToken(int au, facs::Side side, int hundredths);
-/// Seconds rounded to the millisecond, shortest text: "2.44", "3", "0.005".
-std::string formatMilliseconds(double seconds);
 
 }  // namespace facsimile::stream

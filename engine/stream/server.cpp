@@ -1,5 +1,8 @@
 #include "stream/server.hpp"
 
+#include <pthread.h>
+#include <time.h>
+
 #include <algorithm>
 #include <array>
 #include <asio.hpp>
@@ -10,12 +13,11 @@
 #include <deque>
 #include <map>
 #include <mutex>
-#include <pthread.h>
 #include <set>
 #include <thread>
-#include <time.h>
 
 #include "facs/notation.hpp"
+#include "stream/number_format.hpp"
 
 namespace facsimile::stream {
 
@@ -41,45 +43,48 @@ constexpr auto kRefusalLinger = std::chrono::seconds(2);
 /// Refused connections still lingering; past this a refused client is closed without a word.
 constexpr std::size_t kMaxLingeringRefusals = 64;
 
-/// The shortest text that reads back as `value`: "0.5", "60", "1e-300".
-std::string shortest(double value) {
-    std::array<char, 32> buffer{};
-    const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-    return error == std::errc() ? std::string(buffer.data(), end) : std::to_string(value);
-}
-
 SteadyDuration secondsToDuration(double seconds) {
     return std::chrono::duration_cast<SteadyDuration>(std::chrono::duration<double>(seconds));
 }
 
 }  // namespace
 
-std::vector<std::string> validate(const ServerSettings& settings) {
-    std::vector<std::string> problems;
-    if (settings.host.empty()) problems.push_back("--host is empty");
+ServerError::ServerError(std::vector<ServerProblem> problems)
+    : std::runtime_error("cannot serve: " + describeProblems(problems)),
+      problems_(std::move(problems)) {}
+
+std::vector<ServerProblem> validate(const ServerSettings& settings) {
+    std::vector<ServerProblem> problems;
+    auto problem = [&](ServerField field, std::string message) {
+        problems.push_back({field, std::move(message), std::nullopt});
+    };
+    if (settings.host.empty()) problem(ServerField::Host, "is empty");
     if (settings.port < 0 || settings.port > 65535)
-        problems.push_back("--port " + std::to_string(settings.port) +
-                           " is outside 0..65535 (0 takes a free port)");
+        problem(ServerField::Port,
+                std::to_string(settings.port) + " is outside 0..65535 (0 takes a free port)");
     if (settings.window < 1 || settings.window > ServerSettings::kMaxWindow)
-        problems.push_back("--window " + std::to_string(settings.window) + " is outside 1.." +
-                           std::to_string(ServerSettings::kMaxWindow));
+        problem(ServerField::Window, std::to_string(settings.window) + " is outside 1.." +
+                                         std::to_string(ServerSettings::kMaxWindow));
     // Below the minimum, one packet's interval would overflow the pacing timer.
-    if (settings.rate_hz && (!std::isfinite(*settings.rate_hz) ||
-                             *settings.rate_hz < ServerSettings::kMinRateHz ||
-                             *settings.rate_hz > ServerSettings::kMaxRateHz))
-        problems.push_back("--rate " + shortest(*settings.rate_hz) + " is outside [" +
-                           shortest(ServerSettings::kMinRateHz) + ", " +
-                           shortest(ServerSettings::kMaxRateHz) + "] packets per second");
+    if (settings.rate_hz &&
+        (!std::isfinite(*settings.rate_hz) || *settings.rate_hz < ServerSettings::kMinRateHz ||
+         *settings.rate_hz > ServerSettings::kMaxRateHz))
+        problem(ServerField::Rate, shortestNumber(*settings.rate_hz) + " is outside [" +
+                                       shortestNumber(ServerSettings::kMinRateHz) + ", " +
+                                       shortestNumber(ServerSettings::kMaxRateHz) +
+                                       "] packets per second");
     if (settings.max_clients < 1 || settings.max_clients > ServerSettings::kMaxClients)
-        problems.push_back("--max-clients " + std::to_string(settings.max_clients) +
-                           " is outside 1.." + std::to_string(ServerSettings::kMaxClients));
+        problem(ServerField::MaxClients, std::to_string(settings.max_clients) + " is outside 1.." +
+                                             std::to_string(ServerSettings::kMaxClients));
     if (!std::isfinite(settings.ack_timeout_seconds) || settings.ack_timeout_seconds < 0.0 ||
         settings.ack_timeout_seconds > ServerSettings::kMaxAckTimeoutSeconds)
-        problems.push_back("--ack-timeout " + shortest(settings.ack_timeout_seconds) +
-                           " is outside 0.." + shortest(ServerSettings::kMaxAckTimeoutSeconds) +
-                           " seconds (0 never times out)");
+        problem(ServerField::AckTimeout, shortestNumber(settings.ack_timeout_seconds) +
+                                             " is outside 0.." +
+                                             shortestNumber(ServerSettings::kMaxAckTimeoutSeconds) +
+                                             " seconds (0 never times out)");
     if (settings.encoding.mode != StreamMode::Full)
-        for (std::string& problem : validate(settings.encoding)) problems.push_back(problem);
+        for (ServerProblem& encoding : validate(settings.encoding))
+            problems.push_back(std::move(encoding));
     return problems;
 }
 
@@ -105,18 +110,21 @@ class Refusal;
 /// The server's state on its thread; Server::Impl is this, under the name the header declares.
 class ServerCore {
   public:
-    ServerCore(StreamSource source_in, ServerSettings settings_in, Server::LogSink sink_in)
+    ServerCore(std::shared_ptr<FrameSource> source_in, ServerSettings settings_in,
+               Server::LogSink sink_in)
         : source(std::move(source_in)), settings(std::move(settings_in)), sink(std::move(sink_in)) {
-        std::vector<std::string> problems = validate(settings);
-        if (source.frames.empty()) problems.push_back(source.origin + " has nothing to send");
-        if (!problems.empty()) {
-            std::string message = "cannot serve: ";
-            for (std::size_t i = 0; i < problems.size(); ++i)
-                message += (i ? "; " : "") + problems[i];
-            throw ServerError(message);
-        }
-        intervals = frameIntervals();
-        if (settings.encoding.mode != StreamMode::Full) prepareEncoding();
+        std::vector<ServerProblem> problems = validate(settings);
+        // The extensions send timed frames: they need times, from the source or a rate.
+        if (settings.encoding.mode != StreamMode::Full && !source->timed() && !settings.rate_hz)
+            problems.push_back({ServerField::Mode,
+                                std::string(streamModeName(settings.encoding.mode)) +
+                                    " sends timed frames: " + source->origin() +
+                                    " is a script, so give it a pace with {related} HZ",
+                                ServerField::Rate});
+        if (!problems.empty()) throw ServerError(std::move(problems));
+        if (source->frameCount() == 0)
+            throw ServerError("cannot serve: " + source->origin() + " has nothing to send");
+        source->setWake([this] { asio::post(io, [this] { pumpAll(); }); });
     }
 
     void start();
@@ -127,9 +135,8 @@ class ServerCore {
     }
     void publish(const ClientStatus& status);
     void forget(const std::shared_ptr<Session>& session) { sessions.erase(session); }
-
-    /// Seconds to wait before sending frame `index`; 0 sends as soon as flow control allows.
-    double intervalBefore(std::size_t index) const { return intervals[index]; }
+    /// A live source may have new frames: every client takes what its pace allows.
+    void pumpAll();
 
     // Declared first so that it is destroyed last: sockets and timers below belong to it.
     asio::io_context io;
@@ -137,13 +144,8 @@ class ServerCore {
     asio::steady_timer accept_retry{io};
     std::thread thread;
 
-    const StreamSource source;
+    const std::shared_ptr<FrameSource> source;
     const ServerSettings settings;
-    std::vector<double> intervals;
-    /// Extensions only: the source as AU intensities with each frame's time, and the time one
-    /// pass takes (for --loop, whose later passes continue the clock).
-    std::optional<AuTrack> track;
-    double pass_seconds = 0.0;
     Server::SendObserver send_observer;  ///< set before start()
     /// The server thread's CPU clock (set by start()), and its total once the thread has ended.
     std::atomic<std::optional<clockid_t>> cpu_clock;
@@ -162,8 +164,6 @@ class ServerCore {
     bool stopped = false;
 
   private:
-    std::vector<double> frameIntervals() const;
-    void prepareEncoding();
     void accept();
     /// Tells a connection beyond max_clients why, then closes it.
     void refuse(tcp::socket socket);
@@ -220,7 +220,9 @@ class Session : public std::enable_shared_from_this<Session> {
     /// "after 12 of 490 packets" (without "of" when looping).
     std::string progress() const {
         std::string text = "after " + std::to_string(status_.packets_sent);
-        if (!server_.settings.loop) text += " of " + std::to_string(server_.source.frames.size());
+        if (const std::optional<std::size_t> count = server_.source->frameCount();
+            count && !server_.settings.loop)
+            text += " of " + std::to_string(*count);
         return text + " packets";
     }
 
@@ -312,9 +314,9 @@ class Session : public std::enable_shared_from_this<Session> {
         }
         hello_seen_ = true;
         const EncoderSettings& encoding = server_.settings.encoding;
-        const bool granted = encoding.mode != StreamMode::Full &&
-                             std::find(hello.modes.begin(), hello.modes.end(), encoding.mode) !=
-                                 hello.modes.end();
+        const bool granted =
+            encoding.mode != StreamMode::Full &&
+            std::find(hello.modes.begin(), hello.modes.end(), encoding.mode) != hello.modes.end();
         if (!granted) {
             send(acceptPacket(StreamMode::Full, std::nullopt));
             server_.log(status_.address + " offered " + offered(hello) + "; sending " +
@@ -324,20 +326,15 @@ class Session : public std::enable_shared_from_this<Session> {
                                    std::string(streamModeName(encoding.mode)) + ")"));
             return;
         }
-        const AuTrack& track = *server_.track;
+        // The player holds the last paper packet sent.
         std::vector<facs::AuActivation> holds;
         std::optional<double> base;
-        if (status_.packets_sent > 0) {
-            // The player holds the last paper packet sent, the frame before `position`.
-            const std::size_t count = track.frameCount();
-            const std::size_t last = (status_.position + count - 1) % count;
-            for (std::size_t c = 0; c < track.channels.size(); ++c)
-                if (track.values[last][c] > 0.0f)
-                    holds.push_back({track.channels[c].au, track.values[last][c],
-                                     track.channels[c].side});
-            base = sourceSeconds(last) - (status_.position == 0 ? server_.pass_seconds : 0.0);
+        if (last_sent_) {
+            for (const facs::AuActivation& unit : last_sent_->aus)
+                if (unit.intensity > 0.0f) holds.push_back(unit);
+            base = last_sent_->seconds;
         }
-        encoder_ = makeEncoder(encoding, track.channels);
+        encoder_ = makeEncoder(encoding);
         encoder_->start(holds, base);
         status_.mode = encoding.mode;
         send(acceptPacket(encoding.mode, base));
@@ -355,10 +352,101 @@ class Session : public std::enable_shared_from_this<Session> {
         return "{" + text + "}";
     }
 
-    /// Source time of frame `index` in the current pass: --loop keeps the clock going.
-    double sourceSeconds(std::size_t index) const {
-        return server_.track->seconds[index] +
-               static_cast<double>(status_.passes) * server_.pass_seconds;
+    /// A frame's time for pacing and the extensions: with a rate, its index in the pass over the
+    /// rate; else the source's own time. Later passes (--loop) continue the clock.
+    double sourceSeconds(const SourceFrame& frame) const {
+        const double in_pass = server_.settings.rate_hz ? static_cast<double>(status_.position) /
+                                                              *server_.settings.rate_hz
+                                                        : frame.seconds;
+        return in_pass + static_cast<double>(status_.passes) * pass_seconds_;
+    }
+
+    /// The wait before the next frame after `previous` (nullopt: the first of the stream): 0
+    /// sends it as soon as flow control allows.
+    double intervalBefore(const std::optional<double>& previous, double seconds) const {
+        if (server_.settings.rate_hz) return 1.0 / *server_.settings.rate_hz;
+        if (!server_.source->timed()) return 0.0;
+        if (!previous) return kFallbackFrameSeconds;  // paced from here on
+        return seconds - *previous;
+    }
+
+    /// The source time one pass takes, for --loop: from its first frame to its last, plus the
+    /// gap before the first again (one frame at the mean interval, or at the rate).
+    double passSeconds() const {
+        if (!pass_first_) return 0.0;
+        const double span = pass_last_ - *pass_first_;
+        if (server_.settings.rate_hz) return span + 1.0 / *server_.settings.rate_hz;
+        if (!server_.source->timed()) return 0.0;
+        const double gap = status_.position > 1 && span > 0
+                               ? span / static_cast<double>(status_.position - 1)
+                               : kFallbackFrameSeconds;
+        return span + gap;
+    }
+
+    /// The frame the cursor gave that has not been sent yet, with its time.
+    struct NextFrame {
+        SourceFrame frame;
+        double seconds{0.0};
+        double interval{0.0};
+    };
+    /// A paper packet as sent: what the player holds, for a hello that comes later.
+    struct SentFrame {
+        std::vector<facs::AuActivation> aus;
+        double seconds{0.0};
+    };
+
+    /// Takes the next frame from the cursor into next_ (opening a new pass with --loop); false
+    /// when there is none yet (a live source) or the source has ended for this client.
+    bool takeFrame() {
+        if (next_) return true;
+        if (source_ended_) return false;
+        if (!cursor_) cursor_ = server_.source->open();
+        SourceFrame frame;
+        switch (cursor_->next(frame)) {
+            case FrameCursor::Status::NotYet:
+                return false;
+            case FrameCursor::Status::End:
+                if (!server_.settings.loop || status_.position == 0) {
+                    source_ended_ = true;
+                    return false;
+                }
+                // Another pass: the clock goes on from the end of this one. Every pass of a
+                // recording takes the same time.
+                if (status_.passes == 0) pass_seconds_ = passSeconds();
+                pass_first_.reset();
+                status_.position = 0;
+                ++status_.passes;
+                cursor_ = server_.source->open();
+                return takeFrame();
+            case FrameCursor::Status::Frame:
+                break;
+        }
+        NextFrame next;
+        next.seconds = sourceSeconds(frame);
+        const double pass_start = static_cast<double>(status_.passes) * pass_seconds_;
+        if (status_.position == 0 && previous_seconds_)
+            next.interval = next.seconds - *previous_seconds_;  // the gap passSeconds() allowed
+        else
+            next.interval = intervalBefore(previous_seconds_, next.seconds);
+        if (status_.position == 0) pass_first_ = next.seconds - pass_start;
+        pass_last_ = next.seconds - pass_start;
+        previous_seconds_ = next.seconds;
+        ++status_.position;
+        next.frame = std::move(frame);
+        next_ = std::move(next);
+        return true;
+    }
+
+    /// The AU set of a frame for an encoder or a later hello; nullopt (logged) for a packet that
+    /// is not one.
+    std::optional<std::vector<facs::AuActivation>> ausOf(const SourceFrame& frame) {
+        try {
+            return facs::parseExpression(frame.packet).units;
+        } catch (const facs::NotationError& error) {
+            server_.log(server_.source->origin() + ":" + std::to_string(frame.line) + ": packet '" +
+                        frame.packet + "' is not an AU set: " + error.reason() + "; skipped");
+            return std::nullopt;
+        }
     }
 
     /// Sends one data packet: counted against the window, numbered for the send observer.
@@ -371,10 +459,11 @@ class Session : public std::enable_shared_from_this<Session> {
         send(std::move(packet));
     }
 
-    /// Sends what flow control and pacing allow now; arms the pace timer for the rest.
+  public:
+    /// Sends what flow control and pacing allow now; arms the pace timer for the rest. A live
+    /// source with nothing new leaves it to the source's wake to call again.
     void pump() {
         if (closed_ || ended_) return;
-        const std::vector<SourceFrame>& frames = server_.source.frames;
         const auto window = static_cast<std::size_t>(server_.settings.window);
         while (!paused_ && status_.in_flight < window) {
             if (!encoded_.empty()) {
@@ -382,15 +471,11 @@ class Session : public std::enable_shared_from_this<Session> {
                 encoded_.erase(encoded_.begin());
                 continue;
             }
-            if (status_.position >= frames.size()) {
-                if (encoder_ && !server_.settings.loop && !encoder_finished_) {
+            if (!takeFrame()) {
+                if (!source_ended_) break;  // a live source: nothing yet
+                if (encoder_ && !encoder_finished_) {
                     encoder_finished_ = true;
                     encoder_->finish(encoded_);
-                    continue;
-                }
-                if (server_.settings.loop) {
-                    status_.position = 0;
-                    ++status_.passes;
                     continue;
                 }
                 if (status_.in_flight == 0) {
@@ -403,8 +488,7 @@ class Session : public std::enable_shared_from_this<Session> {
                 }
                 break;
             }
-            const double interval = server_.intervalBefore(status_.position);
-            if (interval > 0.0) {
+            if (const double interval = next_->interval; interval > 0.0) {
                 const SteadyTime now = std::chrono::steady_clock::now();
                 const auto step = std::chrono::duration_cast<SteadyDuration>(
                     std::chrono::duration<double>(interval));
@@ -418,19 +502,24 @@ class Session : public std::enable_shared_from_this<Session> {
                 }
                 last_due_ = due;
             }
+            NextFrame next = std::move(*next_);
+            next_.reset();
             if (encoder_) {
-                encoder_->push(sourceSeconds(status_.position),
-                               server_.track->values[status_.position], encoded_);
-                ++status_.position;
+                if (const auto aus = ausOf(next.frame))
+                    encoder_->push(next.seconds, *aus, encoded_);
                 continue;
             }
-            sendData(frames[status_.position].packet);
-            ++status_.position;
+            // Kept only while a hello may still come and ask for an extension.
+            if (!hello_seen_ && server_.settings.encoding.mode != StreamMode::Full)
+                if (auto aus = ausOf(next.frame))
+                    last_sent_ = SentFrame{std::move(*aus), next.seconds};
+            sendData(std::move(next.frame.packet));
         }
         watchAcknowledgements();
         publish();
     }
 
+  private:
     /// Counts bad input from the client and logs it, up to kMaxLoggedErrorsPerClient lines.
     void reportError(const std::string& what) {
         ++status_.errors;
@@ -467,9 +556,10 @@ class Session : public std::enable_shared_from_this<Session> {
             watchAcknowledgements();  // an acknowledgement came meanwhile: wait from it
             return;
         }
-        close(ClientState::Disconnected,
-              "no acknowledgement for " + shortest(timeout) + " s while not paused (--ack-timeout); "
-              "closing the connection " + progress());
+        close(ClientState::Disconnected, "no acknowledgement for " + shortestNumber(timeout) +
+                                             " s while not paused (--ack-timeout); "
+                                             "closing the connection " +
+                                             progress());
     }
 
     void armPaceTimer(SteadyTime due) {
@@ -534,6 +624,14 @@ class Session : public std::enable_shared_from_this<Session> {
     std::deque<std::string> outgoing_;  ///< at most `window` packets and {-2}
     ClientStatus status_;
     std::optional<SteadyTime> last_due_;
+    std::unique_ptr<FrameCursor> cursor_;     ///< this client's place in the source
+    std::optional<NextFrame> next_;           ///< taken from the cursor, not yet sent
+    std::optional<double> previous_seconds_;  ///< time of the frame before next_
+    std::optional<double> pass_first_;        ///< time of this pass's first frame, in the pass
+    double pass_last_ = 0.0;                  ///< time of its latest frame, in the pass
+    double pass_seconds_ = 0.0;               ///< source time of one pass, once the first ended
+    std::optional<SentFrame> last_sent_;      ///< the latest paper packet, for a hello
+    bool source_ended_ = false;
     std::unique_ptr<StreamEncoder> encoder_;  ///< after a granted hello
     std::vector<std::string> encoded_;        ///< packets the encoder owes, not yet sent
     bool hello_seen_ = false;
@@ -604,33 +702,9 @@ class Server::Impl : public ServerCore {
     using ServerCore::ServerCore;
 };
 
-void ServerCore::prepareEncoding() {
-    const std::string mode(streamModeName(settings.encoding.mode));
-    if (!source.timed && !settings.rate_hz)
-        throw ServerError("cannot serve: --mode " + mode + " sends timed frames: " +
-                          source.origin + " is a script, so give it a pace with --rate HZ");
-    try {
-        track = trackOf(source, frameTimes(source, settings.rate_hz));
-    } catch (const SourceError& error) {
-        throw ServerError(std::string("cannot serve: ") + error.what());
-    }
-    pass_seconds = track->seconds.back() - track->seconds.front() + intervals[0];
-}
-
-std::vector<double> ServerCore::frameIntervals() const {
-    const std::size_t count = source.frames.size();
-    std::vector<double> result(count, 0.0);
-    if (settings.rate_hz) {
-        result.assign(count, 1.0 / *settings.rate_hz);
-    } else if (source.timed) {
-        for (std::size_t i = 1; i < count; ++i)
-            result[i] = source.frames[i].seconds - source.frames[i - 1].seconds;
-        // Between the last frame and the first of the next pass (only with --loop).
-        result[0] = count > 1 && source.durationSeconds() > 0
-                        ? source.durationSeconds() / static_cast<double>(count - 1)
-                        : kFallbackFrameSeconds;
-    }
-    return result;
+void ServerCore::pumpAll() {
+    const std::set<std::shared_ptr<Session>> open = sessions;
+    for (const std::shared_ptr<Session>& session : open) session->pump();
 }
 
 void ServerCore::publish(const ClientStatus& status) {
@@ -726,7 +800,8 @@ void ServerCore::refuse(tcp::socket socket) {
     asio::error_code ec;
     const tcp::endpoint remote = socket.remote_endpoint(ec);
     const std::string limit = std::to_string(settings.max_clients);
-    const std::string full = std::to_string(sessions.size()) + " of " + limit + " clients connected";
+    const std::string full =
+        std::to_string(sessions.size()) + " of " + limit + " clients connected";
     log((ec ? std::string("a client") : endpointText(remote)) + " refused: " + full +
         " (--max-clients " + limit + ")");
     if (refusals.size() >= kMaxLingeringRefusals) {
@@ -760,11 +835,16 @@ void ServerCore::stop() {
     log("server stopped");
 }
 
-Server::Server(StreamSource source, ServerSettings settings, LogSink sink)
+Server::Server(std::shared_ptr<FrameSource> source, ServerSettings settings, LogSink sink)
     : impl_(std::make_unique<Impl>(std::move(source), std::move(settings), std::move(sink))) {}
+
+Server::Server(StreamSource source, ServerSettings settings, LogSink sink)
+    : Server(std::make_shared<RecordedSource>(std::move(source)), std::move(settings),
+             std::move(sink)) {}
 
 Server::~Server() {
     stop();
+    impl_->source->setWake({});  // a live source must not wake a server that is gone
 }
 
 void Server::start() {
@@ -790,8 +870,8 @@ std::string Server::address() const {
     return impl_->bound_address;
 }
 
-const StreamSource& Server::source() const {
-    return impl_->source;
+const FrameSource& Server::source() const {
+    return *impl_->source;
 }
 
 double Server::threadCpuSeconds() const {

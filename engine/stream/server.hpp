@@ -1,6 +1,8 @@
 #pragma once
-// The AU stream server: serves one StreamSource to any number of TCP clients, each with its own
-// position and flow control (docs/protocol.md).
+// The AU stream server: serves one FrameSource (frame_source.hpp: a recorded script or OpenFace
+// CSV, or a live feed) to any number of TCP clients, each with its own cursor, position and flow
+// control (docs/protocol.md). Frames are taken from a client's cursor as its pace and flow control
+// allow, and encoded (full, changes or keyframes) one by one as they come.
 //
 // Per client: at most `window` packets unacknowledged (1 = the paper's stop and wait); {-1}
 // pauses sending until {-3}; {-4} ends that client; after the last packet is acknowledged the
@@ -24,15 +26,23 @@
 #include <vector>
 
 #include "stream/encoding.hpp"
+#include "stream/frame_source.hpp"
 #include "stream/protocol.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::stream {
 
-/// The server cannot start: bad settings, or the address cannot be bound.
+/// The server cannot start: bad settings (problems() names each field), a source with nothing to
+/// send, or the address cannot be bound.
 class ServerError : public std::runtime_error {
   public:
     using std::runtime_error::runtime_error;
+    /// "cannot serve: " and each problem in the engine's own names (serverFieldName).
+    explicit ServerError(std::vector<ServerProblem> problems);
+    const std::vector<ServerProblem>& problems() const { return problems_; }
+
+  private:
+    std::vector<ServerProblem> problems_;
 };
 
 struct ServerSettings {
@@ -63,8 +73,8 @@ struct ServerSettings {
     static constexpr std::size_t kMaxLoggedErrorsPerClient = 20;
 };
 
-/// Problems with `settings`, one sentence each; empty when they are usable.
-std::vector<std::string> validate(const ServerSettings& settings);
+/// Problems with `settings`; empty when they are usable.
+std::vector<ServerProblem> validate(const ServerSettings& settings);
 
 enum class ClientState { Streaming, Paused, Ended, Stopped, Disconnected };
 std::string_view clientStateName(ClientState state);
@@ -78,7 +88,7 @@ struct ClientStatus {
     std::size_t packets_sent{0};
     std::size_t packets_acknowledged{0};
     std::size_t in_flight{0};  ///< sent, not yet acknowledged
-    std::size_t position{0};   ///< index of the next packet in the source
+    std::size_t position{0};   ///< frames taken from the source in this pass
     std::size_t passes{0};     ///< completed passes over the source (grows with `loop`)
     std::size_t errors{0};     ///< bad input from the client
     std::uint64_t bytes_sent{0};
@@ -90,6 +100,8 @@ class Server {
     using LogSink = std::function<void(const std::string& line)>;
 
     /// Throws ServerError listing every problem in `settings`, or for a source with no frames.
+    Server(std::shared_ptr<FrameSource> source, ServerSettings settings, LogSink sink = {});
+    /// A recorded source (RecordedSource).
     Server(StreamSource source, ServerSettings settings, LogSink sink = {});
     /// Stops the server if it is running.
     ~Server();
@@ -108,7 +120,7 @@ class Server {
     std::uint16_t port() const;
     /// "HOST:PORT" as bound.
     std::string address() const;
-    const StreamSource& source() const;
+    const FrameSource& source() const;
 
     /// Every client connected so far (finished ones too, the most recent 256), by id.
     std::vector<ClientStatus> clients() const;

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "skip.hpp"
 #include "stream/encoding.hpp"
 #include "stream/extension.hpp"
 #include "stream/interpolation.hpp"
@@ -356,7 +357,7 @@ TEST_CASE("the paper's full stream at the source's rate plays back exactly") {
 
 TEST_CASE("the real clip: keyframes under 2 kbit/s with a mean miss under 0.05") {
     if (!std::filesystem::exists(realClip())) {
-        MESSAGE("skipped: " << realClip() << " is absent");
+        facsimile::test::skip(realClip().string() + " is absent");
         return;
     }
     const stream::StreamSource source = stream::loadSource(realClip(), nullptr);

@@ -18,6 +18,7 @@
 
 #include "facs/library.hpp"
 #include "net_fixture.hpp"
+#include "skip.hpp"
 #include "stream/clock.hpp"
 #include "stream/encoding.hpp"
 #include "stream/player.hpp"
@@ -182,14 +183,28 @@ TEST_CASE("a second hello is ignored, and a script needs --rate for an extension
     CHECK(peer->readToEnd().find("{=") == std::string::npos);
     CHECK(log.contains("a second hello; ignored"));
 
+    // The problems the server refuses to start with, as data.
+    auto refusal = [](const stream::ServerSettings& settings) {
+        try {
+            Server refused(stream::parseScript("1\n2\n", "two.txt", nullptr), settings);
+        } catch (const stream::ServerError& error) {
+            return error.problems();
+        }
+        return std::vector<stream::ServerProblem>{};
+    };
     stream::ServerSettings untimed = serving(StreamMode::Keyframes);
-    CHECK_THROWS_WITH_AS(Server(stream::parseScript("1\n2\n", "two.txt", nullptr), untimed),
-                         doctest::Contains("give it a pace with --rate HZ"), stream::ServerError);
+    const auto no_pace = refusal(untimed);
+    REQUIRE(no_pace.size() == 1);
+    CHECK(no_pace[0].field == stream::ServerField::Mode);
+    CHECK(no_pace[0].related == stream::ServerField::Rate);
+    CHECK(no_pace[0].message.find("two.txt is a script, so give it a pace with {related} HZ") !=
+          std::string::npos);
     untimed.rate_hz = 10.0;
     CHECK_NOTHROW(Server(stream::parseScript("1\n2\n", "two.txt", nullptr), untimed));
     untimed.encoding.tolerance = 0.0;
-    CHECK_THROWS_WITH_AS(Server(stream::parseScript("1\n2\n", "two.txt", nullptr), untimed),
-                         doctest::Contains("--tolerance"), stream::ServerError);
+    const auto no_tolerance = refusal(untimed);
+    REQUIRE(no_tolerance.size() == 1);
+    CHECK(no_tolerance[0].field == stream::ServerField::Tolerance);
 }
 
 TEST_CASE(
@@ -329,7 +344,7 @@ TEST_CASE("the real clip plays end to end in both extension modes") {
     const std::filesystem::path fixture = std::filesystem::path(FACSIMILE_TEST_SHARED_DIR) /
                                           "fixtures" / "openface" / "facsvatar-demo-raw.csv";
     if (!std::filesystem::exists(fixture)) {
-        MESSAGE("skipped: the OpenFace fixture is not at " << fixture.string());
+        facsimile::test::skip("the OpenFace fixture is not at " + fixture.string());
         return;
     }
     const stream::StreamSource source = stream::loadSource(fixture, nullptr);

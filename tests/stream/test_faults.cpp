@@ -49,7 +49,8 @@ std::string garbage(std::size_t bytes, unsigned seed) {
 
 // ---- a peer that dies mid-packet ---------------------------------------------------------------
 
-TEST_CASE("fault: the server dies mid-packet; the player plays what came and says where it stopped") {
+TEST_CASE(
+    "fault: the server dies mid-packet; the player plays what came and says where it stopped") {
     for (const bool reset : {false, true}) {
         CAPTURE(reset);
         RawListener listener;
@@ -107,7 +108,8 @@ TEST_CASE("fault: a client dies mid-packet; the server logs it and the other cli
 
 // ---- half-open connections ---------------------------------------------------------------------
 
-TEST_CASE("fault: a server that goes silent without closing is given up after the silence timeout") {
+TEST_CASE(
+    "fault: a server that goes silent without closing is given up after the silence timeout") {
     RawListener listener;
     ManualClock clock;
     stream::PlayerSettings settings = playerSettings(listener.port());
@@ -117,16 +119,25 @@ TEST_CASE("fault: a server that goes silent without closing is given up after th
     auto server = listener.accept();
     REQUIRE(server->send("{1}"));
     REQUIRE(server->readPacket() == "{1}");
-    const auto silent_since = SteadyClock::now();
     // The server keeps the connection open and never says another word (a hung process, or a
     // host that vanished: its kernel would not even answer).
-    REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) {
-        return s.connection == ConnectionState::Failed;
-    }));
-    const double waited = std::chrono::duration<double>(SteadyClock::now() - silent_since).count();
+    REQUIRE(waitUntil(
+        player, [](const PlayerSnapshot& s) { return s.connection == ConnectionState::Failed; }));
+    const PlayerSnapshot snapshot = player.snapshot();
+    // Measured on the player's own clock: from the last byte it heard (the packet, logged as it
+    // arrived) to the failure it logged.
+    auto entry = [&](std::string_view text) {
+        return std::find_if(snapshot.log.begin(), snapshot.log.end(),
+                            [&](const stream::LogEntry& e) { return e.text == text; });
+    };
+    const auto heard = entry("{1}");
+    const auto failed = entry(snapshot.last_error);
+    REQUIRE(heard != snapshot.log.end());
+    REQUIRE(failed != snapshot.log.end());
+    CHECK(heard->direction == stream::LogDirection::Received);
+    const double waited = failed->seconds - heard->seconds;
     CHECK(waited >= 0.45);
     CHECK(waited < 5.0);
-    const PlayerSnapshot snapshot = player.snapshot();
     CHECK(snapshot.silence_timeout_seconds == 0.5);
     CHECK(snapshot.seconds_since_heard >= 0.45);
     CHECK(snapshot.last_error ==
@@ -150,7 +161,10 @@ TEST_CASE("fault: a player paused by flow control is not taken for a dead connec
     Player player(settings, testResources(), clock);
     player.start();
     REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) { return s.paused_by_flow_control; }));
-    std::this_thread::sleep_for(1200ms);  // four silence timeouts: the server is rightly silent
+    // Four silence timeouts on the player's clock since it paused: the server is rightly silent.
+    REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) {
+        return !s.flow_events.empty() && s.seconds - s.flow_events.back().seconds >= 1.2;
+    }));
     const PlayerSnapshot paused = player.snapshot();
     CHECK(paused.connection == ConnectionState::Streaming);
     CHECK(paused.last_error.empty());
@@ -198,7 +212,8 @@ TEST_CASE("fault: a client that sends nothing holds one packet and its slot, not
     CHECK(silent->readFor(50ms) == "{1}");
 }
 
-TEST_CASE("fault: a client sending one byte a second is served at its pace; others are not slowed") {
+TEST_CASE(
+    "fault: a client sending one byte a second is served at its pace; others are not slowed") {
     ServerLog log;
     stream::ServerSettings settings;
     settings.ack_timeout_seconds = 3.5;
@@ -323,7 +338,8 @@ TEST_CASE("fault: a server that ignores {-1} cannot overfill the Receiver, in ei
             burst += timed ? "{@" + std::to_string(i) + ",12:." + std::to_string(10 + i % 80) + "}"
                            : std::string(i % 2 ? "{12}" : "{5}");
         REQUIRE(server->send(burst));
-        REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) { return s.paused_by_flow_control; }));
+        REQUIRE(
+            waitUntil(player, [](const PlayerSnapshot& s) { return s.paused_by_flow_control; }));
         std::this_thread::sleep_for(300ms);  // time to read on, if the reader wrongly did
         const PlayerSnapshot snapshot = player.snapshot();
         CHECK(snapshot.receiver_fill <= 10);
@@ -356,9 +372,8 @@ TEST_CASE("fault: clients beyond --max-clients are refused with a line; the othe
     ManualClock clock;
     Player refused(playerSettings(server->port()), testResources(), clock);
     refused.start();
-    REQUIRE(waitUntil(refused, [](const PlayerSnapshot& s) {
-        return s.connection == ConnectionState::Failed;
-    }));
+    REQUIRE(waitUntil(
+        refused, [](const PlayerSnapshot& s) { return s.connection == ConnectionState::Failed; }));
     CHECK(refused.snapshot().last_error.find(
               "the server said: 'server full: 2 of 2 clients connected; try again later'") !=
           std::string::npos);
@@ -389,13 +404,11 @@ TEST_CASE("fault: the server restarts; the player plays what it has, then reconn
     stream::PlayerSettings settings = playerSettings(port, 10);
     Player player(settings, testResources(), clock);
     player.start();
-    REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) {
-        return s.counters.packets_received >= 6;
-    }));
+    REQUIRE(waitUntil(player,
+                      [](const PlayerSnapshot& s) { return s.counters.packets_received >= 6; }));
     server->stop();  // the whole server goes away, mid-stream
-    REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) {
-        return s.connection == ConnectionState::Failed;
-    }));
+    REQUIRE(waitUntil(
+        player, [](const PlayerSnapshot& s) { return s.connection == ConnectionState::Failed; }));
     const std::size_t received = player.snapshot().counters.packets_received;
     CHECK(playToEnd(player, clock) == received);  // everything that arrived is played
     const PlayerSnapshot ended = player.snapshot();
@@ -413,8 +426,8 @@ TEST_CASE("fault: the server restarts; the player plays what it has, then reconn
     const PlayerSnapshot again = next->snapshot();
     CHECK(again.connection == ConnectionState::Ended);
     CHECK(again.session == 2);
-    CHECK(logged(again, "reconnecting to 127.0.0.1:" + std::to_string(port) + " (session 2) after: " +
-                            ended.last_error));
+    CHECK(logged(again, "reconnecting to 127.0.0.1:" + std::to_string(port) +
+                            " (session 2) after: " + ended.last_error));
 }
 
 // ---- settings of the new limits ----------------------------------------------------------------
@@ -424,17 +437,19 @@ TEST_CASE("fault: the limits that bound the server and the player are validated"
     server.max_clients = 0;
     server.ack_timeout_seconds = -1;
     server.rate_hz = 1e-300;  // one packet per 1e300 s would overflow the pacing timer
-    const std::vector<std::string> problems = stream::validate(server);
+    const std::vector<stream::ServerProblem> problems = stream::validate(server);
     REQUIRE(problems.size() == 3);
-    CHECK(problems[0] == "--rate 1e-300 is outside [0.001, 10000] packets per second");
-    CHECK(problems[1] == "--max-clients 0 is outside 1..10000");
-    CHECK(problems[2] == "--ack-timeout -1 is outside 0..86400 seconds (0 never times out)");
+    CHECK(problems[0].field == stream::ServerField::Rate);
+    CHECK(problems[0].message == "1e-300 is outside [0.001, 10000] packets per second");
+    CHECK(problems[1].field == stream::ServerField::MaxClients);
+    CHECK(problems[1].message == "0 is outside 1..10000");
+    CHECK(problems[2].field == stream::ServerField::AckTimeout);
+    CHECK(problems[2].message == "-1 is outside 0..86400 seconds (0 never times out)");
 
     stream::PlayerSettings player;
     player.silence_timeout_seconds = -2;
     const std::vector<stream::SettingsProblem> player_problems = stream::validate(player);
     REQUIRE(player_problems.size() == 1);
-    CHECK(player_problems[0].field == "Silence Timeout");
-    CHECK(player_problems[0].message ==
-          "Silence Timeout -2 s is outside 0..3600 s (0 never times out)");
+    CHECK(player_problems[0].field == stream::PlayerField::SilenceTimeout);
+    CHECK(player_problems[0].message == "-2 s is outside 0..3600 s (0 never times out)");
 }

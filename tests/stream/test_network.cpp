@@ -20,6 +20,7 @@
 #include "facs/blender.hpp"
 #include "facs/library.hpp"
 #include "net_fixture.hpp"
+#include "skip.hpp"
 #include "stream/clock.hpp"
 #include "stream/player.hpp"
 #include "stream/server.hpp"
@@ -213,7 +214,11 @@ TEST_CASE("end to end: every packet is played once, in order, then the transmiss
         CHECK(row.meanPlaybackSeconds() == doctest::Approx(0.010));
         CHECK(row.bandwidthBitsPerSecond() ==
               doctest::Approx(8.0 * source.frames[i].packet.size() / 0.010));
-        CHECK(row.meanReceiveSeconds() >= 0.0);
+        // Stop and wait: each packet is received after its own acknowledgement's round trip (or
+        // the connection), never before it was let go, and within the test's bounded wait.
+        CHECK(row.receive_seconds > 0.0);
+        CHECK(row.meanReceiveSeconds() == doctest::Approx(row.receive_seconds));
+        CHECK(row.meanReceiveSeconds() < 5.0);
     }
     // The log has the packets both ways, and the final {-2}.
     CHECK(std::count_if(snapshot.log.begin(), snapshot.log.end(), [](const stream::LogEntry& e) {
@@ -337,8 +342,14 @@ TEST_CASE("the reader pauses the server when the Receiver is full and resumes at
     CHECK(paused.resume_fill == 3);
     CHECK(paused.counters.pauses == 1);
     CHECK(log.waitFor("paused after 7 of 30 packets"));
-    // The pause reached the server before the acknowledgement, so nothing more was sent.
-    std::this_thread::sleep_for(50ms);
+    // The pause reached the server before the acknowledgement, so nothing more was sent: the
+    // server is paused with nothing in flight, and every byte it sent has arrived (the two
+    // counts agree), seven packets of them.
+    REQUIRE(eventually([&] {
+        const auto client = clientStatus(*server, 1);
+        return client && client->state == stream::ClientState::Paused &&
+               player.snapshot().counters.bytes_received == client->bytes_sent;
+    }));
     CHECK(player.snapshot().counters.packets_received == 7);
     const auto status = clientStatus(*server, 1);
     CHECK(status->packets_sent == 7);
@@ -571,7 +582,8 @@ TEST_CASE("a refused connection fails at once with a message naming the address"
     CHECK(player.finished());
 }
 
-TEST_CASE("player settings are validated with the Figure 4 field names") {
+TEST_CASE("player settings are validated field by field") {
+    using stream::PlayerField;
     stream::PlayerSettings settings;
     CHECK(stream::validate(settings).empty());
     CHECK(settings.resumeFill() == 40);
@@ -582,17 +594,33 @@ TEST_CASE("player settings are validated with the Figure 4 field names") {
     settings.port = 0;
     const auto problems = stream::validate(settings);
     REQUIRE(problems.size() == 5);
-    CHECK(problems[0].field == "Port");
-    CHECK(problems[1].message == "Buffer Size 0 packets is outside 1..10000");
-    CHECK(problems[2].field == "Player Buffer Size");
-    CHECK(problems[3].message == "Player Speed 1001 ms is outside 1..1000");
-    CHECK(problems[4].message == "Server Buffer Threshold 0% is outside 1..100");
+    CHECK(problems[0].field == PlayerField::Port);
+    CHECK(problems[1].field == PlayerField::BufferSize);
+    CHECK(problems[1].message == "0 packets is outside 1..10000");
+    CHECK(problems[2].field == PlayerField::PlayerBufferSize);
+    CHECK(problems[3].field == PlayerField::Speed);
+    CHECK(problems[3].message == "1001 ms is outside 1..1000");
+    CHECK(problems[4].field == PlayerField::Threshold);
+    CHECK(problems[4].message == "0% is outside 1..100");
 
     stream::PlayerSettings bigger;
     bigger.player_buffer_size = 101;
     REQUIRE(stream::validate(bigger).size() == 1);
-    CHECK(stream::validate(bigger)[0].message ==
-          "Player Buffer Size 101 is larger than Buffer Size 100");
+    const stream::SettingsProblem larger = stream::validate(bigger)[0];
+    CHECK(larger.field == PlayerField::PlayerBufferSize);
+    CHECK(larger.related == PlayerField::BufferSize);
+    // Each front end names both fields in its own terms.
+    CHECK(larger.describe([](PlayerField field) {
+        return field == PlayerField::BufferSize ? "--buffer" : "--player-buffer";
+    }) == "--player-buffer 101 is larger than --buffer 100");
+    CHECK(larger.describe(stream::playerFieldName) ==
+          "player buffer size 101 is larger than buffer size 100");
+
+    stream::PlayerSettings unknown;
+    unknown.scheme = "nats";
+    REQUIRE(stream::validate(unknown).size() == 1);
+    CHECK(stream::validate(unknown)[0].field == PlayerField::Scheme);
+    CHECK(stream::validate(unknown)[0].message == "'nats' is not a known source (known: tcp)");
 
     ManualClock clock;
     stream::PlayerSettings with_rules;  // rules on, but none given
@@ -609,9 +637,19 @@ TEST_CASE("server settings are validated") {
     settings.window = 0;
     settings.rate_hz = -1.0;
     settings.port = 70000;
-    CHECK(stream::validate(settings).size() == 3);
-    CHECK_THROWS_WITH_AS(static_cast<void>(Server(numberedScript(1), settings)),
-                         doctest::Contains("--window 0"), stream::ServerError);
+    const auto problems = stream::validate(settings);
+    REQUIRE(problems.size() == 3);
+    CHECK(problems[0].field == stream::ServerField::Port);
+    CHECK(problems[1].field == stream::ServerField::Window);
+    CHECK(problems[1].message == "0 is outside 1..1000");
+    CHECK(problems[2].field == stream::ServerField::Rate);
+    try {
+        Server refused(numberedScript(1), settings);
+        FAIL("the server accepted invalid settings");
+    } catch (const stream::ServerError& error) {
+        CHECK(error.problems() == problems);
+        CHECK(std::string(error.what()).find("window 0 is outside 1..1000") != std::string::npos);
+    }
     ServerLog log;
     auto first = startServer(numberedScript(1), log);
     stream::ServerSettings taken;
@@ -653,7 +691,7 @@ TEST_CASE("the real OpenFace clip streams end to end") {
     const std::filesystem::path fixture = std::filesystem::path(FACSIMILE_TEST_SHARED_DIR) /
                                           "fixtures" / "openface" / "facsvatar-demo-raw.csv";
     if (!std::filesystem::exists(fixture)) {
-        MESSAGE("skipped: the OpenFace fixture is not at " << fixture.string());
+        facsimile::test::skip("the OpenFace fixture is not at " + fixture.string());
         return;
     }
     const stream::StreamSource source = stream::loadSource(fixture, nullptr);

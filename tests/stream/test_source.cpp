@@ -10,6 +10,7 @@
 #include <string>
 
 #include "facs/expressions.hpp"
+#include "skip.hpp"
 #include "stream/source.hpp"
 
 using namespace facsimile;
@@ -178,7 +179,7 @@ TEST_CASE("loadSource tells scripts from OpenFace CSV by the header") {
 
 TEST_CASE("the real OpenFace clip: 490 frames over 19.56 s") {
     if (!std::filesystem::exists(fixturePath())) {
-        MESSAGE("skipped: the OpenFace fixture is not at " << fixturePath().string());
+        facsimile::test::skip("the OpenFace fixture is not at " + fixturePath().string());
         return;
     }
     const StreamSource source = stream::loadSource(fixturePath(), nullptr);
@@ -201,7 +202,7 @@ TEST_CASE("the real OpenFace clip: 490 frames over 19.56 s") {
 
 TEST_CASE("a truncated copy of the real clip is refused at the cut line") {
     if (!std::filesystem::exists(fixturePath())) {
-        MESSAGE("skipped: the OpenFace fixture is not at " << fixturePath().string());
+        facsimile::test::skip("the OpenFace fixture is not at " + fixturePath().string());
         return;
     }
     std::ifstream input(fixturePath(), std::ios::binary);
