@@ -62,16 +62,18 @@ test-asan: deps $(ASAN_DIR)/CMakeCache.txt
 	cd $(ASAN_DIR) && $(SANITIZER_ENV) ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1 \
 	  xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS) -L gl
 
-# The stream tests (threads and sockets) once more under ThreadSanitizer, in a build of their own
-# that compiles only what test_stream needs.
+# The stream tests (threads and sockets) and the suite's tests with a network session (the
+# Network panel and the stream session, tests/ui/test_panel_network.cpp) once more under
+# ThreadSanitizer, in a build of their own that compiles only what those tests need.
 TSAN_DIR ?= build-tsan
 
 $(TSAN_DIR)/CMakeCache.txt:
 	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread
 
 test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
-	cmake --build $(TSAN_DIR) --target test_stream -j $(JOBS)
+	cmake --build $(TSAN_DIR) --target test_stream test_ui -j $(JOBS)
 	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_stream
+	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
 
 # libFuzzer (clang) over every parser and loader, FUZZ_SECONDS seconds each, in its own build.
 FUZZ_DIR ?= build-fuzz

@@ -714,3 +714,47 @@ TEST_CASE("the real OpenFace clip streams end to end") {
               return e.text.find("not in the AU library") != std::string::npos;
           }) <= 17);
 }
+
+TEST_CASE("refresh copies only what changed, and ends equal to a full snapshot") {
+    ServerLog log;
+    const stream::StreamSource source = numberedScript(30);
+    auto server = startServer(source, log);
+    ManualClock clock;
+    Player player(playerSettings(server->port(), 5), testResources(), clock);
+    PlayerSnapshot kept;
+    player.refresh(kept);  // before start: the settings, no log yet
+    CHECK(kept.receiver_capacity == 100);
+    CHECK(kept.log.empty());
+    player.start();
+    REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) { return s.counters.acks_sent >= 5; }));
+    player.refresh(kept);
+    const std::size_t lines_then = kept.log.size();
+    const std::string first_line = kept.log.front().text;
+    // Nothing changed since: the copy stays as it is (same version, same lines).
+    const std::uint64_t version = kept.version;
+    if (player.snapshot().version == version) {
+        player.refresh(kept);
+        CHECK(kept.version == version);
+        CHECK(kept.log.size() == lines_then);
+    }
+    playToEnd(player, clock);
+    player.refresh(kept);
+    const PlayerSnapshot full = player.snapshot();
+    CHECK(kept.version == full.version);
+    CHECK(kept.log.front().text == first_line);  // older lines kept, newer appended
+    REQUIRE(kept.log.size() == full.log.size());
+    for (std::size_t i = 0; i < full.log.size(); ++i) CHECK(kept.log[i].text == full.log[i].text);
+    REQUIRE(kept.fill_history.size() == full.fill_history.size());
+    for (std::size_t i = 0; i < full.fill_history.size(); ++i) {
+        CHECK(kept.fill_history[i].receiver_fill == full.fill_history[i].receiver_fill);
+        CHECK(kept.fill_history[i].playout_fill == full.fill_history[i].playout_fill);
+    }
+    CHECK(kept.expressions.size() == full.expressions.size());
+    CHECK(kept.counters.packets_played == 30);
+    CHECK(kept.finished);
+    // A copy of another session is started again, not mixed.
+    Player other(playerSettings(server->port(), 5), testResources(), clock);
+    other.refresh(kept);
+    CHECK(kept.log.empty());
+    CHECK(kept.counters.packets_played == 0);
+}

@@ -183,3 +183,65 @@ TEST_CASE("the received bit rate is measured over the last five seconds") {
     rate.add(119.0, 50);
     CHECK(rate.bitsPerSecond() == doctest::Approx(400.0));
 }
+
+TEST_CASE("paused playback: the network runs on and the log's times keep running") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    auto server = serve("12\n26\n1+2\n", 0, true);
+    ui::StreamSession session;
+    session.use_demo_server = false;
+    session.settings.port = server->port();
+    session.settings.speed_ms = 1;
+    session.settings.buffer_size = 20;
+    session.settings.player_buffer_size = 5;
+    REQUIRE(session.start(state));
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.counters.packets_played >= 3;
+    }));
+    session.togglePause();  // written on this thread while the reader thread logs
+    REQUIRE(session.paused());
+    session.update(state);
+    const double paused_at = session.snapshot().seconds;
+    const std::size_t played = session.snapshot().counters.packets_played;
+    // Playback holds, so the Receiver fills and the reader pauses the server: lines logged
+    // after the pause carry later times than it.
+    REQUIRE(updateUntil(session, state, [&](const stream::PlayerSnapshot& s) {
+        return s.paused_by_flow_control && !s.log.empty() && s.log.back().seconds > paused_at;
+    }));
+    CHECK(session.snapshot().seconds > paused_at);
+    CHECK(session.snapshot().counters.packets_played <= played + 1);  // at most the one in flight
+    session.togglePause();
+    REQUIRE(updateUntil(session, state, [&](const stream::PlayerSnapshot& s) {
+        return s.counters.packets_played > played + 1;
+    }));
+    session.stop();
+}
+
+TEST_CASE("STOP, START and RECONNECT retire the player without waiting for its thread") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    ui::StreamSession session;
+    session.settings.speed_ms = 20;
+    REQUIRE(session.start(state));
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.counters.packets_received >= 1;
+    }));
+    session.stop();
+    CHECK_FALSE(session.active());
+    CHECK(session.retiring() <= 1);  // handed over, reaped once its thread has ended
+    // The stopped session's last words still reach the panel, and the retired one is reaped.
+    const auto reaped = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (session.retiring() > 0 && std::chrono::steady_clock::now() < reaped) {
+        session.update(state);
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    CHECK(session.retiring() == 0);
+    CHECK(session.snapshot().connection == ConnectionState::Stopped);
+    CHECK(session.snapshot().log.back().text == "{-4}");
+    // START while a session runs retires the running one.
+    REQUIRE(session.start(state));
+    REQUIRE(session.start(state));
+    CHECK(session.active());
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Streaming;
+    }));
+    session.stop();
+}
