@@ -206,13 +206,14 @@ class Session : public std::enable_shared_from_this<Session> {
         status_.state = final_state;
         status_.connected = false;
         if (!why.empty()) server_.log(status_.address + " " + why);
+        // Published before the socket closes, so whoever sees the close finds the final state.
+        publish();
         asio::error_code ignored;
         pace_timer_.cancel();
         linger_timer_.cancel();
         ack_timer_.cancel();
         socket_.shutdown(tcp::socket::shutdown_both, ignored);
         socket_.close(ignored);
-        publish();
         server_.forget(shared_from_this());
     }
 
