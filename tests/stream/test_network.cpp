@@ -347,7 +347,8 @@ TEST_CASE("the reader pauses the server when the Receiver is full and resumes at
     // counts agree), seven packets of them.
     REQUIRE(eventually([&] {
         const auto client = clientStatus(*server, 1);
-        return client && client->state == stream::ClientState::Paused &&
+        // The last acknowledgement may still be on its way when the pause has arrived.
+        return client && client->state == stream::ClientState::Paused && client->in_flight == 0 &&
                player.snapshot().counters.bytes_received == client->bytes_sent;
     }));
     CHECK(player.snapshot().counters.packets_received == 7);
