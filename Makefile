@@ -9,7 +9,7 @@ CMAKE_FLAGS ?=
 # does not (CMakeLists.txt). Each build folder is configured again when this Makefile changes.
 TEAM_FLAGS = -DFACSIMILE_WERROR=ON
 
-.PHONY: all deps configure build run test test-asan test-tsan package fuzz clean format
+.PHONY: all deps configure build run test test-asan test-tsan package fuzz fidelity clean format
 
 all: build
 
@@ -69,8 +69,9 @@ test-asan: deps $(ASAN_DIR)/CMakeCache.txt
 	cd $(ASAN_DIR) && $(SANITIZER_ENV) ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1 \
 	  xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS) -L gl
 
-# The stream tests (threads and sockets) once more under ThreadSanitizer, in a build of their own
-# that compiles only what test_stream needs.
+# The stream tests (threads and sockets) and the suite's tests with a network session (the
+# Network panel and the stream session, tests/ui/test_panel_network.cpp) once more under
+# ThreadSanitizer, in a build of their own that compiles only what those tests need.
 TSAN_DIR ?= build-tsan
 
 $(TSAN_DIR)/CMakeCache.txt: Makefile
@@ -78,8 +79,9 @@ $(TSAN_DIR)/CMakeCache.txt: Makefile
 	@touch $@
 
 test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
-	cmake --build $(TSAN_DIR) --target test_stream -j $(JOBS)
+	cmake --build $(TSAN_DIR) --target test_stream test_ui -j $(JOBS)
 	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_stream
+	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
 
 # The .deb (CPack, cmake/install.cmake) from a Release build of the program alone, warnings as
 # errors: `make test` runs it too, so an -O3-only warning cannot come back unseen.
@@ -105,6 +107,11 @@ $(FUZZ_DIR)/CMakeCache.txt:
 fuzz: deps $(FUZZ_DIR)/CMakeCache.txt
 	cmake --build $(FUZZ_DIR) -j $(JOBS)
 	tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
+
+# Issue #11's measurement: what a classifier of real faces (face-api.js, npm packages installed
+# into $(BUILD_DIR)/fidelity) reads in the renders; writes docs/fidelity.md. Not part of `make test`.
+fidelity: build
+	BUILD_DIR=$(BUILD_DIR) tools/fidelity/run.sh
 
 format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i

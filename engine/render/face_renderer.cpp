@@ -1,14 +1,15 @@
 #include "render/face_renderer.hpp"
 
+#include <epoxy/gl.h>
+
 #include <algorithm>
 #include <cmath>
+#include <glm/geometric.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
-
-#include <epoxy/gl.h>
-#include <glm/geometric.hpp>
-#include <glm/gtc/type_ptr.hpp>
 
 #include "render/image_io.hpp"
 
@@ -21,6 +22,7 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_colour;
 layout(location = 3) in vec2 a_uv;
 layout(location = 4) in float a_heat;
+layout(location = 5) in float a_textured;
 uniform mat4 u_view;
 uniform mat4 u_projection;
 out vec3 v_position;
@@ -28,7 +30,9 @@ out vec3 v_normal;
 out vec3 v_colour;
 out vec2 v_uv;
 out float v_heat;
+out float v_textured;
 void main() {
+    v_textured = a_textured;
     vec4 view_position = u_view * vec4(a_position, 1.0);
     v_position = view_position.xyz;
     v_normal = mat3(u_view) * a_normal;
@@ -47,12 +51,13 @@ in vec3 v_normal;
 in vec3 v_colour;
 in vec2 v_uv;
 in float v_heat;
+in float v_textured;
 uniform sampler2D u_skin;
 uniform sampler2D u_wrinkles[2];
 uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
 uniform vec4 u_wrinkle_right[2];
 uniform float u_wrinkle_depth;    // cm of relief at weight 1
-uniform int u_wrinkle_count;      // textures in use: 0 (no creases), 1 or 2
+uniform int u_wrinkle_active[2]; // 1 where a texture has a layer with weight above zero
 uniform int u_heat_map;
 uniform int u_flat_colour;
 uniform vec3 u_colour;
@@ -61,35 +66,29 @@ vec3 heatRamp(float t) {
     return clamp(vec3(1.6 * t, 1.6 * t * (1.0 - t) * 2.0, 1.0 - 1.8 * t), 0.0, 1.0);
 }
 // Relief of the active creases at uv, in cm: each layer's height map (0.5 = flat) times its
-// weight on this side of the face, blended across the midline.
+// weight on this side of the face, blended across the midline. A texture none of whose layers
+// is active is not sampled.
 float wrinkleHeight(vec2 uv) {
     float side = smoothstep(0.49, 0.51, uv.x);
     float h = 0.0;
-    for (int t = 0; t < 2; ++t) {
-        if (t >= u_wrinkle_count) break;
-        vec4 w = mix(u_wrinkle_right[t], u_wrinkle_left[t], side);
-        vec4 texel = t == 0 ? texture(u_wrinkles[0], uv) : texture(u_wrinkles[1], uv);
-        h += dot(texel - 0.5, w) * 2.0;
-    }
-    return h * u_wrinkle_depth;
+    if (u_wrinkle_active[0] == 1) h += dot(texture(u_wrinkles[0], uv) - 0.5, mix(u_wrinkle_right[0], u_wrinkle_left[0], side));
+    if (u_wrinkle_active[1] == 1) h += dot(texture(u_wrinkles[1], uv) - 0.5, mix(u_wrinkle_right[1], u_wrinkle_left[1], side));
+    return 2.0 * h * u_wrinkle_depth;
 }
 void main() {
     if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
-    vec3 albedo = v_uv.x >= 0.0 ? texture(u_skin, v_uv).rgb : v_colour;
+    // Textured skin blends into vertex-coloured parts across the triangles that join them.
+    vec3 albedo = mix(v_colour, texture(u_skin, v_uv).rgb, clamp(v_textured, 0.0, 1.0));
     albedo = pow(albedo, vec3(2.2));
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
-    if (u_wrinkle_count > 0 && v_uv.x >= 0.0) {
+    if ((u_wrinkle_active[0] == 1 || u_wrinkle_active[1] == 1) && v_textured > 0.999) {
         // Bump mapping without tangents (surface gradient from screen-space derivatives): the
-        // height's gradient in uv, taken by central differences, is carried to the screen by
-        // dFdx/dFdy of uv, then to the surface by the derivatives of the position.
-        const float e = 1.0 / 512.0;
+        // height's change across a pixel, taken by the derivative instructions on one sample,
+        // is carried to the surface by the derivatives of the position. One sample per texture
+        // keeps llvmpipe at the suite's frame rate; 4x multisampling smooths the steps.
         float h = wrinkleHeight(v_uv);
-        float dhdu = (wrinkleHeight(v_uv + vec2(e, 0.0)) - wrinkleHeight(v_uv - vec2(e, 0.0))) / (2.0 * e);
-        float dhdv = (wrinkleHeight(v_uv + vec2(0.0, e)) - wrinkleHeight(v_uv - vec2(0.0, e))) / (2.0 * e);
-        vec2 duv_dx = dFdx(v_uv), duv_dy = dFdy(v_uv);
-        float dhdx = dhdu * duv_dx.x + dhdv * duv_dx.y;
-        float dhdy = dhdu * duv_dy.x + dhdv * duv_dy.y;
+        float dhdx = dFdx(h), dhdy = dFdy(h);
         vec3 dpdx = dFdx(v_position), dpdy = dFdy(v_position);
         vec3 r1 = cross(dpdy, n), r2 = cross(n, dpdx);
         float det = dot(dpdx, r1);
@@ -163,7 +162,8 @@ GLuint compile(GLenum type, const char* source, const char* name) {
     if (!ok) {
         char log[2048];
         glGetShaderInfoLog(shader, sizeof log, nullptr, log);
-        throw std::runtime_error(std::string("face renderer: the ") + name + " shader failed: " + log);
+        throw std::runtime_error(std::string("face renderer: the ") + name +
+                                 " shader failed: " + log);
     }
     return shader;
 }
@@ -182,7 +182,8 @@ GLuint link(const char* vertex, const char* fragment, const char* name) {
     if (!ok) {
         char log[2048];
         glGetProgramInfoLog(program, sizeof log, nullptr, log);
-        throw std::runtime_error(std::string("face renderer: the ") + name + " program failed to link: " + log);
+        throw std::runtime_error(std::string("face renderer: the ") + name +
+                                 " program failed to link: " + log);
     }
     return program;
 }
@@ -194,10 +195,14 @@ struct LineVertex {
 
 glm::vec3 kindColour(face::ChannelKind kind) {
     switch (kind) {
-        case face::ChannelKind::Linear: return {0.95f, 0.35f, 0.30f};
-        case face::ChannelKind::Sphincter: return {0.35f, 0.75f, 0.95f};
-        case face::ChannelKind::Sheet: return {0.55f, 0.90f, 0.45f};
-        case face::ChannelKind::Jaw: return {0.95f, 0.80f, 0.30f};
+        case face::ChannelKind::Linear:
+            return {0.95f, 0.35f, 0.30f};
+        case face::ChannelKind::Sphincter:
+            return {0.35f, 0.75f, 0.95f};
+        case face::ChannelKind::Sheet:
+            return {0.55f, 0.90f, 0.45f};
+        case face::ChannelKind::Jaw:
+            return {0.95f, 0.80f, 0.30f};
     }
     return glm::vec3(1.0f);
 }
@@ -235,8 +240,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
                     addLine(lines, point(a0), point(a1), colour);
                 }
                 if (s.mode == face::SphincterMuscle::Mode::Eye) {
-                    addLine(lines, s.centre - s.major_axis * s.semi_major, s.centre + s.major_axis * s.semi_major,
-                            colour * 0.7f);
+                    addLine(lines, s.centre - s.major_axis * s.semi_major,
+                            s.centre + s.major_axis * s.semi_major, colour * 0.7f);
                 }
                 break;
             }
@@ -244,7 +249,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
                 const auto& s = c.sheet;
                 glm::vec3 along = s.edge - s.origin;
                 glm::vec3 edge_dir = glm::normalize(along);
-                glm::vec3 fibre = glm::normalize(-s.pull - glm::dot(-s.pull, edge_dir) * edge_dir) * s.fall_end;
+                glm::vec3 fibre =
+                    glm::normalize(-s.pull - glm::dot(-s.pull, edge_dir) * edge_dir) * s.fall_end;
                 addLine(lines, s.origin, s.edge, colour);
                 addLine(lines, s.edge, s.edge + fibre, colour);
                 addLine(lines, s.edge + fibre, s.origin + fibre, colour);
@@ -258,7 +264,8 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
             case face::ChannelKind::Jaw: {
                 const auto& j = c.jaw;
                 addLine(lines, j.pivot - j.axis * 8.0f, j.pivot + j.axis * 8.0f, colour);
-                addLine(lines, j.pivot - glm::vec3(0, 0.4f, 0), j.pivot + glm::vec3(0, 0.4f, 0), colour);
+                addLine(lines, j.pivot - glm::vec3(0, 0.4f, 0), j.pivot + glm::vec3(0, 0.4f, 0),
+                        colour);
                 break;
             }
         }
@@ -270,7 +277,9 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
 
 struct FaceRenderer::Gl {
     GLuint face_program = 0, line_program = 0, background_program = 0;
-    GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0, ebo = 0;
+    GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0,
+           ebo = 0;
+    GLuint textured_vbo = 0;
     GLuint line_vao = 0, line_vbo = 0;
     GLuint background_vao = 0;
     GLuint skin_texture = 0;
@@ -282,8 +291,9 @@ struct FaceRenderer::Gl {
         glDeleteProgram(face_program);
         glDeleteProgram(line_program);
         glDeleteProgram(background_program);
-        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo, heat_vbo, ebo, line_vbo};
-        glDeleteBuffers(7, buffers);
+        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo,
+                            heat_vbo,     ebo,        line_vbo,   textured_vbo};
+        glDeleteBuffers(8, buffers);
         GLuint arrays[] = {face_vao, line_vao, background_vao};
         glDeleteVertexArrays(3, arrays);
         glDeleteTextures(1, &skin_texture);
@@ -291,7 +301,8 @@ struct FaceRenderer::Gl {
     }
 };
 
-FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(std::make_unique<Gl>()) {
+FaceRenderer::FaceRenderer(const face::FaceModel& model)
+    : model_(model), gl_(std::make_unique<Gl>()) {
     auto& g = *gl_;
     g.face_program = link(kFaceVertex, kFaceFragment, "face");
     g.line_program = link(kLineVertex, kLineFragment, "overlay");
@@ -299,8 +310,8 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
     const auto& mesh = model.mesh;
     glGenVertexArrays(1, &g.face_vao);
     glBindVertexArray(g.face_vao);
-    auto attribute = [](GLuint& vbo, GLuint location, int components, const void* data, std::size_t bytes,
-                        GLenum usage) {
+    auto attribute = [](GLuint& vbo, GLuint location, int components, const void* data,
+                        std::size_t bytes, GLenum usage) {
         glGenBuffers(1, &vbo);
         glBindBuffer(GL_ARRAY_BUFFER, vbo);
         glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(bytes), data, usage);
@@ -312,11 +323,37 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
     attribute(g.position_vbo, 0, 3, mesh.positions.data(), n * sizeof(glm::vec3), GL_DYNAMIC_DRAW);
     attribute(g.normal_vbo, 1, 3, nullptr, n * sizeof(glm::vec3), GL_DYNAMIC_DRAW);
     attribute(g.colour_vbo, 2, 3, mesh.colours.data(), n * sizeof(glm::vec3), GL_STATIC_DRAW);
-    attribute(g.uv_vbo, 3, 2, mesh.uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
+    // An untextured vertex takes the coordinates of the nearest textured one, so a triangle joining
+    // the two samples the skin near its edge rather than sweeping across the whole texture.
+    std::vector<glm::vec2> uvs = mesh.uvs;
+    std::vector<float> textured(n, 0.0f);
+    std::vector<std::size_t> textured_ids;
+    for (std::size_t v = 0; v < n; ++v) {
+        if (mesh.uvs[v].x >= 0.0f) {
+            textured[v] = 1.0f;
+            textured_ids.push_back(v);
+        }
+    }
+    for (std::size_t v = 0; v < n && !textured_ids.empty(); ++v) {
+        if (textured[v] > 0.0f) continue;
+        std::size_t nearest = textured_ids.front();
+        float best = std::numeric_limits<float>::infinity();
+        for (std::size_t t : textured_ids) {
+            const float d = glm::distance(mesh.positions[v], mesh.positions[t]);
+            if (d < best) {
+                best = d;
+                nearest = t;
+            }
+        }
+        uvs[v] = mesh.uvs[nearest];
+    }
+    attribute(g.uv_vbo, 3, 2, uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
+    attribute(g.textured_vbo, 5, 1, textured.data(), n * sizeof(float), GL_STATIC_DRAW);
     attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.triangles.size() * sizeof(glm::uvec3)),
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(mesh.triangles.size() * sizeof(glm::uvec3)),
                  mesh.triangles.data(), GL_STATIC_DRAW);
     g.index_count = static_cast<GLsizei>(mesh.triangles.size() * 3);
 
@@ -351,8 +388,8 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model) : model_(model), gl_(st
         GLuint& texture = g.wrinkle_textures[g.wrinkle_count++];
         glGenTextures(1, &texture);
         glBindTexture(GL_TEXTURE_2D, texture);
-        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, map.width, map.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-                     map.rgba.data());
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, map.width, map.height, 0, GL_RGBA,
+                     GL_UNSIGNED_BYTE, map.rgba.data());
         glGenerateMipmap(GL_TEXTURE_2D);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -381,9 +418,11 @@ void FaceRenderer::setPose(std::span<const glm::vec3> positions, std::span<const
     }
     positions_.assign(positions.begin(), positions.end());
     glBindBuffer(GL_ARRAY_BUFFER, gl_->position_vbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(positions.size_bytes()), positions.data());
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(positions.size_bytes()),
+                    positions.data());
     glBindBuffer(GL_ARRAY_BUFFER, gl_->normal_vbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size_bytes()), normals.data());
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size_bytes()),
+                    normals.data());
 }
 
 std::vector<float> FaceRenderer::influenceMagnitudes(const face::FaceModel& model, int channel) {
@@ -406,22 +445,26 @@ std::vector<float> FaceRenderer::influenceMagnitudes(const face::FaceModel& mode
     return heat;
 }
 
-void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options, int width, int height) {
+void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options, int width,
+                        int height) {
     auto& g = *gl_;
     int heat_channel = options.heat_map ? options.selected_channel : -1;
     if (heat_channel != heat_channel_) {
         auto heat = influenceMagnitudes(model_, heat_channel);
         glBindBuffer(GL_ARRAY_BUFFER, g.heat_vbo);
-        glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(heat.size() * sizeof(float)), heat.data());
+        glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(heat.size() * sizeof(float)),
+                        heat.data());
         heat_channel_ = heat_channel;
     }
     glm::mat4 view = camera.view();
-    glm::mat4 projection = camera.projection(static_cast<float>(width) / static_cast<float>(std::max(height, 1)));
+    glm::mat4 projection =
+        camera.projection(static_cast<float>(width) / static_cast<float>(std::max(height, 1)));
 
     glDisable(GL_DEPTH_TEST);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glUseProgram(g.background_program);
-    glUniform3fv(glGetUniformLocation(g.background_program, "u_top"), 1, glm::value_ptr(options.background_top));
+    glUniform3fv(glGetUniformLocation(g.background_program, "u_top"), 1,
+                 glm::value_ptr(options.background_top));
     glUniform3fv(glGetUniformLocation(g.background_program, "u_bottom"), 1,
                  glm::value_ptr(options.background_bottom));
     glBindVertexArray(g.background_vao);
@@ -430,7 +473,8 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glUseProgram(g.face_program);
-    glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_view"), 1, GL_FALSE, glm::value_ptr(view));
+    glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_view"), 1, GL_FALSE,
+                       glm::value_ptr(view));
     glUniformMatrix4fv(glGetUniformLocation(g.face_program, "u_projection"), 1, GL_FALSE,
                        glm::value_ptr(projection));
     glUniform1i(glGetUniformLocation(g.face_program, "u_heat_map"), heat_channel >= 0 ? 1 : 0);
@@ -451,8 +495,14 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glUniform1iv(glGetUniformLocation(g.face_program, "u_wrinkles"), 2, samplers);
     glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_left"), 2, left);
     glUniform4fv(glGetUniformLocation(g.face_program, "u_wrinkle_right"), 2, right);
-    glUniform1f(glGetUniformLocation(g.face_program, "u_wrinkle_depth"), model_.rig.wrinkles().depth);
-    glUniform1i(glGetUniformLocation(g.face_program, "u_wrinkle_count"), g.wrinkle_count);
+    glUniform1f(glGetUniformLocation(g.face_program, "u_wrinkle_depth"),
+                model_.rig.wrinkles().depth);
+    GLint active[2] = {0, 0};
+    for (int slot = 0; slot < 8; ++slot) {
+        if ((left[slot] > 0.0f || right[slot] > 0.0f) && slot / 4 < g.wrinkle_count)
+            active[slot / 4] = 1;
+    }
+    glUniform1iv(glGetUniformLocation(g.face_program, "u_wrinkle_active"), 2, active);
     for (int t = 0; t < 2; ++t) {
         glActiveTexture(GL_TEXTURE1 + t);
         glBindTexture(GL_TEXTURE_2D, g.wrinkle_textures[t]);
@@ -461,7 +511,13 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glBindVertexArray(g.face_vao);
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
+    // Every part is a surface seen from one side (the skull, the eyeballs, the teeth, the inside of
+    // the mouth), so back faces are culled: on a software rasteriser half the head's triangles
+    // would otherwise be shaded and then hidden.
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
     glDrawElements(GL_TRIANGLES, g.index_count, GL_UNSIGNED_INT, nullptr);
+    glDisable(GL_CULL_FACE);
     glDisable(GL_POLYGON_OFFSET_FILL);
     if (options.wireframe) {
         glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
@@ -474,13 +530,14 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
         auto lines = overlayLines(model_.rig, options.selected_channel);
         glDisable(GL_DEPTH_TEST);
         glUseProgram(g.line_program);
-        glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_view"), 1, GL_FALSE, glm::value_ptr(view));
+        glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_view"), 1, GL_FALSE,
+                           glm::value_ptr(view));
         glUniformMatrix4fv(glGetUniformLocation(g.line_program, "u_projection"), 1, GL_FALSE,
                            glm::value_ptr(projection));
         glBindVertexArray(g.line_vao);
         glBindBuffer(GL_ARRAY_BUFFER, g.line_vbo);
-        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * sizeof(LineVertex)), lines.data(),
-                     GL_STREAM_DRAW);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * sizeof(LineVertex)),
+                     lines.data(), GL_STREAM_DRAW);
         glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(lines.size()));
     }
     glBindVertexArray(0);
