@@ -21,6 +21,17 @@ facsimile_precompile(facsimile_facs nlohmann/json.hpp)
 # Networking: standalone asio (Debian libasio-dev, header-only), without Boost.
 facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads)
 target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
+# An atomic of a small struct (the server's std::atomic<std::optional<clockid_t>>) is a call into
+# libatomic with clang, inlined by GCC: link libatomic where the compiler needs it.
+include(CheckCXXSourceCompiles)
+check_cxx_source_compiles("#include <atomic>
+#include <optional>
+std::atomic<std::optional<int>> value;
+int main() { value.store(std::optional<int>(1)); return value.load().value_or(0); }"
+                          FACSIMILE_ATOMICS_WITHOUT_LIBATOMIC)
+if(NOT FACSIMILE_ATOMICS_WITHOUT_LIBATOMIC)
+  target_link_libraries(facsimile_stream PUBLIC atomic)
+endif()
 facsimile_precompile(facsimile_stream asio.hpp nlohmann/json.hpp)
 
 add_library(facsimile_core INTERFACE)
