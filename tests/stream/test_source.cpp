@@ -116,10 +116,13 @@ TEST_CASE("the six basic expressions source follows Table 4") {
 }
 
 TEST_CASE("OpenFace rows become packets: AU_r / 5, clipped, rounded, floored; no face is neutral") {
-    const StreamSource source = csv(std::string(kSmallHeader) +
-                                    "1, 0, 0.000, 0.98, 1, 1.74, 5.80, -0.10, 1\n"
-                                    "2, 0, 0.040, 0.98, 1, 0.24, 1.00, 0.25, 0\n"
-                                    "3, 0, 0.080, 0.10, 0, 3.00, 3.00, 3.00, 1\n");
+    // Appended rather than `std::string(kSmallHeader) + "..."`: on that temporary GCC 12 reports
+    // a false -Warray-bounds once the test is inlined into a unity batch.
+    std::string clip = kSmallHeader;
+    clip += "1, 0, 0.000, 0.98, 1, 1.74, 5.80, -0.10, 1\n"
+            "2, 0, 0.040, 0.98, 1, 0.24, 1.00, 0.25, 0\n"
+            "3, 0, 0.080, 0.10, 0, 3.00, 3.00, 3.00, 1\n";
+    const StreamSource source = csv(clip);
     CHECK(source.kind == stream::SourceKind::OpenFace);
     CHECK(source.timed);
     REQUIRE(source.frames.size() == 3);
