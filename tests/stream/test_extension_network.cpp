@@ -327,7 +327,9 @@ TEST_CASE("a key frame's time, not Player Speed, times its transition") {
     clock.advance(200ms);
     frame = player.update();
     CHECK(frame.reached == std::vector<std::string>{"{}"});
-    CHECK(player.finished());
+    // The reader publishes the emptied Receiver on its own thread, so the session reads as
+    // finished at most a moment after the last key frame is reached.
+    CHECK(waitUntil(player, [](const PlayerSnapshot& s) { return s.finished; }));
     const PlayerSnapshot done = player.snapshot();
     CHECK(done.stream_mode == "keyframes");
     const auto received = [&](const std::string& text) {

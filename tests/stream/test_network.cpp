@@ -283,7 +283,9 @@ TEST_CASE("the controller interpolates linearly between key frames at Player Spe
     CHECK(player.activationsByName() ==
           std::map<std::string, float>{
               {"Brow", 0.0f}, {"Jaw", 0.0f}, {"Lid", 1.0f}, {"Smile", 0.0f}});
-    CHECK(player.finished());
+    // The reader publishes the emptied Receiver on its own thread, so the session reads as
+    // finished at most a moment after the last key frame is reached.
+    CHECK(waitUntil(player, [](const PlayerSnapshot& s) { return s.finished; }));
     const PlayerSnapshot done = player.snapshot();
     REQUIRE(done.expressions.size() == 2);
     CHECK(done.expressions[0].meanPlaybackSeconds() == doctest::Approx(0.125));  // seen at 125 ms
