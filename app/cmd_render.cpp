@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "facs_session.hpp"
 #include "render/contact_sheet.hpp"
+#include "stream/number_format.hpp"
 #include "render/offscreen_renderer.hpp"
 
 namespace facsimile::app {
@@ -93,7 +94,7 @@ class StimulusRenderer {
                                "': expected front, three-quarter, left or right");
         camera_ = render::OrbitCamera::preset(*view);
         if (!(args.zoom >= 0.5 && args.zoom <= 4.0)) {
-            throw CommandError("--zoom " + std::to_string(args.zoom) +
+            throw CommandError("--zoom " + stream::shortestNumber(args.zoom) +
                                ": expected 0.5 to 4 (1 frames head and neck)");
         }
         camera_.zoom(static_cast<float>(1.0 / args.zoom));

@@ -109,7 +109,10 @@ TEST_CASE("another head that supplies the landmarks is rigged without retyping a
     std::size_t worst_vertex = 0;
     for (std::size_t v = 0; v < a.size(); ++v) {
         const float off = glm::distance(b[v], a[v] * 1.2f + moved);
-        if (off > worst) worst = off, worst_vertex = v;
+        if (off > worst) {
+            worst = off;
+            worst_vertex = v;
+        }
     }
     INFO("worst at vertex " << worst_vertex << " of part "
                             << larger.parts[larger.vertex_part[worst_vertex]].name);
