@@ -129,6 +129,10 @@ void StreamSession::retire(std::unique_ptr<stream::Player> player,
 }
 
 void StreamSession::reap() {
+    // The last player retired speaks for a stopped session: take its final state before it goes.
+    if (!player_ && !retiring_.empty() && retiring_.back().player &&
+        retiring_.back().player->done())
+        retiring_.back().player->refresh(snapshot_);
     std::erase_if(retiring_, [](Retired& retired) {
         if (retired.player && !retired.player->done()) return false;
         retired.player.reset();  // its thread has ended: no wait
