@@ -733,15 +733,17 @@ TEST_CASE("refresh copies only what changed, and ends equal to a full snapshot")
     player.refresh(kept);
     const std::size_t lines_then = kept.log.size();
     const std::string first_line = kept.log.front().text;
-    // Nothing changed since: the copy stays as it is (same version, same lines).
-    const std::uint64_t version = kept.version;
-    if (player.snapshot().version == version) {
-        player.refresh(kept);
-        CHECK(kept.version == version);
-        CHECK(kept.log.size() == lines_then);
-    }
+    CHECK(lines_then > 0);
     playToEnd(player, clock);
+    REQUIRE(waitUntil(player, [](const PlayerSnapshot& s) { return s.finished; }));
     player.refresh(kept);
+    // The session has ended, so no thread changes it any more: a second refresh copies nothing
+    // (same version, same lines). Mid-stream the reader may bump the version at any moment.
+    const std::uint64_t version = kept.version;
+    const std::size_t lines_at_end = kept.log.size();
+    player.refresh(kept);
+    CHECK(kept.version == version);
+    CHECK(kept.log.size() == lines_at_end);
     const PlayerSnapshot full = player.snapshot();
     CHECK(kept.version == full.version);
     CHECK(kept.log.front().text == first_line);  // older lines kept, newer appended
