@@ -1,5 +1,6 @@
 #include "arguments.hpp"
 
+#include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include "commands.hpp"
 #include "facs/notation.hpp"
 #include "facs/shipped_data.hpp"
+#include "stream/number_format.hpp"
 
 namespace facsimile::app {
 namespace {
@@ -118,6 +120,40 @@ std::optional<facs::ExpressionSet> loadExpressionNames(const std::string& explic
     } catch (const facs::FacsDataError& error) {
         throw CommandError(error.what());
     }
+}
+
+stream::OpenFaceOptions OpenFaceArguments::options() const {
+    stream::OpenFaceOptions result;
+    result.head_pose = !no_pose;
+    result.gaze = !no_gaze;
+    const std::optional<stream::BaselineMode> mode = stream::parseBaselineMode(baseline);
+    if (!mode)
+        throw CommandError("--baseline: '" + baseline +
+                           "' is not one of median (the whole clip), start (its first "
+                           "--baseline-seconds), none (raw angles)");
+    result.baseline = *mode;
+    if (!(baseline_seconds >= 0.1 && baseline_seconds <= 600.0))
+        throw CommandError("--baseline-seconds: " + stream::shortestNumber(baseline_seconds) +
+                           " is outside 0.1..600");
+    result.baseline_seconds = baseline_seconds;
+    return result;
+}
+
+void addOpenFaceOptions(CLI::App& command, OpenFaceArguments& args) {
+    command.add_flag("--no-pose", args.no_pose,
+                     "OpenFace CSV: leave head pose out (AU 51-58 from pose_Rx/Ry/Rz/Tz)");
+    command.add_flag("--no-gaze", args.no_gaze,
+                     "OpenFace CSV: leave gaze out (AU 61-64 from gaze_angle_x/y less head pose)");
+    command
+        .add_option("--baseline", args.baseline,
+                    "OpenFace CSV: the neutral head and gaze that pose and gaze are measured "
+                    "from: median (of the whole clip), start (of its first --baseline-seconds, "
+                    "as a live feed must) or none (straight at the camera)")
+        ->capture_default_str();
+    command
+        .add_option("--baseline-seconds", args.baseline_seconds,
+                    "OpenFace CSV: the opening window of --baseline start")
+        ->capture_default_str();
 }
 
 }  // namespace facsimile::app

@@ -10,8 +10,26 @@
 #include "facs/expressions.hpp"
 #include "stream/encoding.hpp"
 #include "stream/extension.hpp"
+#include "stream/source.hpp"
+
+namespace CLI {
+class App;
+}
 
 namespace facsimile::app {
+
+/// The OpenFace switches of `serve` and `encode`: what of pose and gaze to send, and the
+/// baseline they are measured from.
+struct OpenFaceArguments {
+    bool no_pose{false};
+    bool no_gaze{false};
+    std::string baseline{"median"};
+    double baseline_seconds{2.0};
+    /// Throws CommandError for an unknown --baseline or a --baseline-seconds out of 0.1..600.
+    stream::OpenFaceOptions options() const;
+};
+/// Adds --no-pose, --no-gaze, --baseline and --baseline-seconds to `command`.
+void addOpenFaceOptions(CLI::App& command, OpenFaceArguments& args);
 
 struct ImageSize {
     int width = 1024;

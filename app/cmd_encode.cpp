@@ -41,6 +41,7 @@ struct EncodeArguments {
     double overhead = kDefaultOverheadBytes;
     std::string expressions;
     bool json = false;
+    OpenFaceArguments openface;
 };
 
 std::vector<double> parseTolerances(const std::string& text) {
@@ -161,7 +162,8 @@ void runEncode(const EncodeArguments& args) {
     stream::StreamSource source;
     stream::AuTrack track;
     try {
-        source = stream::loadSource(args.source, names ? &*names : nullptr);
+        source =
+            stream::loadSource(args.source, names ? &*names : nullptr, args.openface.options());
         track = stream::trackOf(
             source, stream::frameTimes(source, args.rate_given ? std::optional<double>(args.rate_hz)
                                                                : std::nullopt));
@@ -235,6 +237,7 @@ void addEncodeCommand(CLI::App& app) {
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
     command->add_flag("--json", args->json, "print the report as JSON");
+    addOpenFaceOptions(*command, args->openface);
     command->callback([args, rate] {
         args->rate_given = rate->count() > 0;
         runEncode(*args);

@@ -38,6 +38,17 @@ void printPlacement(const face::Channel& c) {
         case face::ChannelKind::Jaw:
             printPoint(c, "pivot", c.jaw.pivot);
             break;
+        case face::ChannelKind::Head:
+        case face::ChannelKind::Eyes: {
+            const bool forward = c.motion.axis == face::RigidMotion::Axis::Forward;
+            std::printf("    %s %+g %s at activation 1 (%s)\n",
+                        std::string(face::axisName(c.motion.axis)).c_str(),
+                        static_cast<double>(c.motion.amount), forward ? "cm" : "degrees",
+                        c.kind == face::ChannelKind::Eyes
+                            ? "both eyeballs about their centres; the lids follow the pitch"
+                            : "the head on the neck: head joint and neck joint share it");
+            break;
+        }
     }
 }
 

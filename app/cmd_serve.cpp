@@ -30,6 +30,7 @@ struct ServeArguments {
     bool rate_given = false;
     std::string mode = "full";
     double step = 0.02;
+    OpenFaceArguments openface;
 };
 
 std::string pacing(const stream::StreamSource& source, const stream::ServerSettings& settings) {
@@ -63,7 +64,8 @@ void runServe(ServeArguments& args) {
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;
     try {
-        source = stream::loadSource(args.source, names ? &*names : nullptr);
+        source =
+            stream::loadSource(args.source, names ? &*names : nullptr, args.openface.options());
     } catch (const stream::SourceError& error) {
         throw CommandError(error.what());
     }
@@ -137,6 +139,7 @@ void addServeCommand(CLI::App& app) {
         ->capture_default_str();
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
+    addOpenFaceOptions(*command, args->openface);
     command
         ->add_option("--mode", args->mode,
                      "full (the paper's packets), or the extension changes or keyframes for "

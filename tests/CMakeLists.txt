@@ -23,6 +23,12 @@ function(facsimile_test name folder)
   facsimile_precompile(${name} doctest/doctest.h)
   target_compile_definitions(${name} PRIVATE ${FACSIMILE_TEST_DEFINES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # GCC 12 reports std::string concatenations of literals as out-of-bounds memcpys once enough
+  # of them are inlined into one function (GCC bug 105329); unity batches of test files make that
+  # depend on which files share a batch. A false positive in tests, so off for tests only.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${name} PRIVATE -Wno-array-bounds -Wno-stringop-overflow)
+  endif()
   # A test case whose prerequisite is absent exits with 77 (tests/skip.hpp): ctest says Skipped.
   if(name IN_LIST FACSIMILE_GL_TEST_TARGETS)
     doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl SKIP_RETURN_CODE 77)

@@ -1,9 +1,9 @@
 #include "ui/panel_muscles.hpp"
 
+#include <imgui.h>
+
 #include <algorithm>
 #include <cstring>
-
-#include <imgui.h>
 
 #include "ui/suite_state.hpp"
 
@@ -13,7 +13,7 @@ namespace {
 // A row of the panel: one channel, or a Left_/Right_ pair shown as one muscle.
 struct Row {
     std::string label;
-    int left = -1;   // or the single channel
+    int left = -1;  // or the single channel
     int right = -1;
 };
 
@@ -23,7 +23,8 @@ std::vector<Row> rowsOfKind(const SuiteState& state, face::ChannelKind kind) {
     for (std::size_t i = 0; i < rig.channelCount(); ++i) {
         const auto& c = rig.channel(i);
         if (c.kind != kind) continue;
-        if (c.name.rfind("Right_", 0) == 0 && state.mirrorOf(i) >= 0) continue;  // shown with its Left_
+        if (c.name.rfind("Right_", 0) == 0 && state.mirrorOf(i) >= 0)
+            continue;  // shown with its Left_
         Row row;
         row.left = static_cast<int>(i);
         if (c.name.rfind("Left_", 0) == 0) {
@@ -61,8 +62,9 @@ void channelSlider(SuiteState& state, int channel, const char* side, float width
         state.setActivation(static_cast<std::size_t>(channel), 0.0f);
     }
     if (ImGui::IsItemHovered()) {
-        ImGui::SetTooltip("%s\n%s\nrange %.1f..%.1f; right-click resets", c.name.c_str(), c.description.c_str(),
-                          static_cast<double>(c.min_value), static_cast<double>(c.max_value));
+        ImGui::SetTooltip("%s\n%s\nrange %.1f..%.1f; right-click resets", c.name.c_str(),
+                          c.description.c_str(), static_cast<double>(c.min_value),
+                          static_cast<double>(c.max_value));
     }
     ImGui::PopID();
 }
@@ -75,8 +77,9 @@ void drawRows(SuiteState& state, const std::vector<Row>& rows, const char* filte
         if (!matchesFilter(row, filter)) continue;
         bool selected = state.render_options.selected_channel == row.left ||
                         (row.right >= 0 && state.render_options.selected_channel == row.right);
-        bool active = state.activations[static_cast<std::size_t>(row.left)] != 0.0f ||
-                      (row.right >= 0 && state.activations[static_cast<std::size_t>(row.right)] != 0.0f);
+        bool active =
+            state.activations[static_cast<std::size_t>(row.left)] != 0.0f ||
+            (row.right >= 0 && state.activations[static_cast<std::size_t>(row.right)] != 0.0f);
         ImGui::PushID(row.left);
         if (active) ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.85f, 0.45f, 1.0f));
         if (ImGui::Selectable(row.label.c_str(), selected, 0, ImVec2(name_width, 0))) {
@@ -106,7 +109,8 @@ void MusclesPanel::draw(SuiteState& state) {
     }
     ImGui::SameLine();
     ImGui::Checkbox("Symmetry lock", &state.symmetry_lock);
-    if (ImGui::IsItemHovered()) ImGui::SetTooltip("Moving a left or right muscle moves its mirror too");
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("Moving a left or right muscle moves its mirror too");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(-1);
     ImGui::InputTextWithHint("##filter", "filter", filter_, sizeof filter_);
@@ -123,11 +127,14 @@ void MusclesPanel::draw(SuiteState& state) {
     const Group groups[] = {{"Linear muscles", face::ChannelKind::Linear},
                             {"Sphincters", face::ChannelKind::Sphincter},
                             {"Sheets", face::ChannelKind::Sheet},
-                            {"Jaw", face::ChannelKind::Jaw}};
+                            {"Jaw", face::ChannelKind::Jaw},
+                            {"Head", face::ChannelKind::Head},
+                            {"Eyes", face::ChannelKind::Eyes}};
     for (const auto& group : groups) {
         auto rows = rowsOfKind(state, group.kind);
         if (rows.empty()) continue;
-        if (ImGui::CollapsingHeader(group.title, ImGuiTreeNodeFlags_DefaultOpen)) drawRows(state, rows, filter_);
+        if (ImGui::CollapsingHeader(group.title, ImGuiTreeNodeFlags_DefaultOpen))
+            drawRows(state, rows, filter_);
     }
     ImGui::EndChild();
 }

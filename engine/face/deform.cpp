@@ -230,7 +230,9 @@ bool evaluateInfluence(const Channel& channel, const glm::vec3& rest, float jaw_
             inside = sphincterInfluence(channel.sphincter, rest, out);
             break;
         case ChannelKind::Jaw:
-            return false;
+        case ChannelKind::Head:
+        case ChannelKind::Eyes:
+            return false;  // rigid movements, not displacement fields
     }
     if (!inside) return false;
     out.toward *= mask;
@@ -277,10 +279,13 @@ RigInfluence RigInfluence::build(const Rig& rig, const Mesh& mesh) {
     RigInfluence influence;
     influence.jaw_weights_ = computeJawWeights(rig, mesh);
     influence.followers_ = computeSeamFollowers(rig, mesh);
+    influence.head_motion_ = computeHeadMotionWeights(rig, mesh);
     influence.channels_.resize(rig.channelCount());
     for (std::size_t c = 0; c < rig.channelCount(); ++c) {
         const Channel& channel = rig.channel(c);
-        if (channel.kind == ChannelKind::Jaw) continue;
+        if (channel.kind == ChannelKind::Jaw || channel.kind == ChannelKind::Head ||
+            channel.kind == ChannelKind::Eyes)
+            continue;
         auto& list = influence.channels_[c];
         for (std::uint32_t v = 0; v < mesh.vertexCount(); ++v) {
             if (!channelMovesPart(channel, mesh, v)) continue;
@@ -355,6 +360,7 @@ void DeformJob::run() const {
     }
     if (jaw) rotateByJaw(*jaw, jaw_activation, influence->jawWeights(), positions);
     followSeam(influence->followers(), mesh->positions, positions);
+    applyHeadPose(*rig, influence->headMotion(), headPoseOf(*rig, activations), positions);
     if (!normals.empty()) computeNormals(positions, mesh->triangles, normals);
 }
 
@@ -382,6 +388,8 @@ void DeformJob::runReference() const {
     }
     if (jaw) rotateByJaw(*jaw, jaw_activation, jaw_weights, positions);
     followSeam(computeSeamFollowers(*rig, *mesh), mesh->positions, positions);
+    applyHeadPose(*rig, computeHeadMotionWeights(*rig, *mesh), headPoseOf(*rig, activations),
+                  positions);
     if (!normals.empty()) computeNormals(positions, mesh->triangles, normals);
 }
 

@@ -11,7 +11,10 @@
 //   3. the parts that follow the face (the head's cranium, neck and hair) take, near the seam, a
 //      blend of the displacements of the nearest seam vertices of the face, fading with distance,
 //      so the head never tears from the face;
-//   4. normals are recomputed from the final positions.
+//   4. the eyes turn in their sockets and the lids follow their pitch (head_motion.hpp);
+//   5. the whole head turns on the neck (a two-joint chain, the collar still) and moves forward
+//      or back: every part, eyes, teeth and hair included;
+//   6. normals are recomputed from the final positions.
 // Because step 1 uses rest positions, each channel's per-vertex factors are precomputed once
 // (RigInfluence) and a frame only visits the vertices inside each muscle's zone.
 
@@ -23,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "face/head_motion.hpp"
 #include "face/mesh.hpp"
 #include "face/rig.hpp"
 
@@ -68,6 +72,8 @@ class RigInfluence {
     const std::vector<float>& jawWeights() const { return jaw_weights_; }
     /// The vertices that follow the face, with their seam anchors (empty for a face alone).
     const std::vector<SeamFollower>& followers() const { return followers_; }
+    /// The head-on-neck chain's and the eyes' weights (empty for a rig without them).
+    const HeadMotionWeights& headMotion() const { return head_motion_; }
     std::size_t vertexCount() const { return jaw_weights_.size(); }
     std::size_t channelCount() const { return channels_.size(); }
     /// Sum over channels of the vertices visited per frame (for benchmarks and docs).
@@ -77,6 +83,7 @@ class RigInfluence {
     std::vector<std::vector<VertexInfluence>> channels_;
     std::vector<float> jaw_weights_;
     std::vector<SeamFollower> followers_;
+    HeadMotionWeights head_motion_;
 };
 
 /// The seam followers of a rig on a mesh (see SeamFollowers), as RigInfluence holds them.

@@ -168,7 +168,9 @@ ChannelKind parseKind(const FieldReader& reader) {
     if (kind == "sphincter") return ChannelKind::Sphincter;
     if (kind == "sheet") return ChannelKind::Sheet;
     if (kind == "jaw") return ChannelKind::Jaw;
-    reader.fail("kind", "'" + kind + "' is not one of linear, sphincter, sheet, jaw");
+    if (kind == "head") return ChannelKind::Head;
+    if (kind == "eyes") return ChannelKind::Eyes;
+    reader.fail("kind", "'" + kind + "' is not one of linear, sphincter, sheet, jaw, head, eyes");
 }
 
 void readFalloff(const FieldReader& r, float& start, float& end) {
@@ -323,8 +325,86 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             }
             break;
         }
+        case ChannelKind::Head:
+        case ChannelKind::Eyes: {
+            const std::string axis = named.text("motion");
+            const bool eyes = c.kind == ChannelKind::Eyes;
+            if (axis == "yaw") {
+                c.motion.axis = RigidMotion::Axis::Yaw;
+            } else if (axis == "pitch") {
+                c.motion.axis = RigidMotion::Axis::Pitch;
+            } else if (axis == "roll" && !eyes) {
+                c.motion.axis = RigidMotion::Axis::Roll;
+            } else if (axis == "forward" && !eyes) {
+                c.motion.axis = RigidMotion::Axis::Forward;
+            } else {
+                named.fail("motion", "'" + axis + "' is not one of " +
+                                         (eyes ? "yaw, pitch" : "yaw, pitch, roll, forward"));
+            }
+            c.motion.amount = named.number("amount");
+            const bool forward = c.motion.axis == RigidMotion::Axis::Forward;
+            if (c.motion.amount == 0.0f || std::abs(c.motion.amount) > (forward ? 20.0f : 90.0f))
+                named.fail("amount", forward ? "must be non-zero cm within -20..20"
+                                             : "must be non-zero degrees within -90..90");
+            if (c.min_value < 0.0f) named.fail("range", "must not go below 0 (the rest pose)");
+            break;
+        }
     }
     return c;
+}
+
+HeadMotion parseHeadMotion(const json& object, const std::string& origin) {
+    FieldReader r(object, origin, "head_motion");
+    HeadMotion m;
+    m.present = true;
+    m.head_pivot = r.point("head_pivot", m.attachments);
+    m.neck_pivot = r.point("neck_pivot", m.attachments);
+    m.blend_axis = r.direction("head_blend_axis");
+    m.neck_share = r.number("neck_share");
+    if (!(m.neck_share >= 0.0f && m.neck_share < 1.0f))
+        r.fail("neck_share", "must be within 0..1 (1 would leave the head joint nothing)");
+    auto range = [&](const std::string& field, float& start, float& end) {
+        const json& value = r.get(field);
+        if (!value.is_array() || value.size() != 2 || !asFloat(value[0]) || !asFloat(value[1]))
+            r.fail(field, "must be [start, end] in cm");
+        start = *asFloat(value[0]);
+        end = *asFloat(value[1]);
+        if (!(end > start)) r.fail(field, "end must be greater than start");
+    };
+    range("head_blend", m.head_blend_start, m.head_blend_end);
+    range("neck_blend", m.neck_blend_start, m.neck_blend_end);
+    return m;
+}
+
+EyeMotion parseEyeMotion(const json& object, const std::string& origin) {
+    FieldReader r(object, origin, "eye_motion");
+    EyeMotion m;
+    const json& eyes = r.get("eyes");
+    if (!eyes.is_array() || eyes.empty() || eyes.size() > 2)
+        r.fail("eyes", "must be an array of one or two eyes");
+    for (std::size_t i = 0; i < eyes.size(); ++i) {
+        FieldReader eye(eyes[i], origin, "eye_motion.eyes[" + std::to_string(i) + "]");
+        EyeOfMotion e;
+        e.part = eye.text("part");
+        e.inner_corner = eye.text("inner_corner");
+        e.outer_corner = eye.text("outer_corner");
+        e.upper_lid = eye.text("upper_lid");
+        e.lower_lid = eye.text("lower_lid");
+        m.eyes.push_back(std::move(e));
+    }
+    m.lid_part = r.textOr("lid_part", "skin");
+    auto fraction = [&](const std::string& field, float fallback) {
+        const float value = r.numberOr(field, fallback);
+        if (!(value >= 0.0f && value <= 1.0f)) r.fail(field, "must be within 0..1");
+        return value;
+    };
+    m.upper_lid_follow = fraction("upper_lid_follow", m.upper_lid_follow);
+    m.lower_lid_follow = fraction("lower_lid_follow", m.lower_lid_follow);
+    if (m.lower_lid_follow > m.upper_lid_follow)
+        r.fail("lower_lid_follow", "must not exceed upper_lid_follow (the lids would part)");
+    m.lid_reach_above = r.positive("lid_reach_above");
+    m.lid_reach_below = r.positive("lid_reach_below");
+    return m;
 }
 
 }  // namespace
@@ -423,6 +503,24 @@ std::string_view kindName(ChannelKind kind) {
             return "sheet";
         case ChannelKind::Jaw:
             return "jaw";
+        case ChannelKind::Head:
+            return "head";
+        case ChannelKind::Eyes:
+            return "eyes";
+    }
+    return "unknown";
+}
+
+std::string_view axisName(RigidMotion::Axis axis) {
+    switch (axis) {
+        case RigidMotion::Axis::Yaw:
+            return "yaw";
+        case RigidMotion::Axis::Pitch:
+            return "pitch";
+        case RigidMotion::Axis::Roll:
+            return "roll";
+        case RigidMotion::Axis::Forward:
+            return "forward";
     }
     return "unknown";
 }
@@ -493,6 +591,8 @@ void Rig::readLandmarks(const json& landmarks, const std::string& origin,
 void Rig::place(const Mesh& mesh) {
     if (unplaced_.empty()) return;  // nothing given by landmark
     channels_ = unplaced_;
+    head_motion_ = unplaced_head_motion_;
+    eye_motion_ = unplaced_eye_motion_;
     auto vertexOf = [&](int v, const std::string& where) -> const glm::vec3& {
         if (v < 0 || static_cast<std::size_t>(v) >= mesh.vertexCount()) {
             throw RigError(where + ": vertex " + std::to_string(v) + " is outside the mesh (" +
@@ -567,6 +667,7 @@ void Rig::place(const Mesh& mesh) {
                 }
             }
         }
+        if (scale != 1.0f && c.motion.axis == RigidMotion::Axis::Forward) c.motion.amount *= scale;
         if (scale != 1.0f) {
             for (float* length :
                  {&c.linear.fall_start, &c.linear.fall_end, &c.linear.strength,
@@ -583,6 +684,21 @@ void Rig::place(const Mesh& mesh) {
         }
         if (c.kind == ChannelKind::Sheet && glm::length(c.sheet.edge - c.sheet.origin) < 1e-4f) {
             throw RigError(where + ".edge: lands on its origin on this mesh");
+        }
+    }
+    for (const auto& [field, at] : head_motion_.attachments) {
+        const glm::vec3 p = position(at.landmark, "head_motion." + field) + at.offset * scale;
+        (field == "head_pivot" ? head_motion_.head_pivot : head_motion_.neck_pivot) = p;
+    }
+    for (float* length : {&head_motion_.head_blend_start, &head_motion_.head_blend_end,
+                          &head_motion_.neck_blend_start, &head_motion_.neck_blend_end,
+                          &eye_motion_.lid_reach_above, &eye_motion_.lid_reach_below}) {
+        *length *= scale;
+    }
+    for (const EyeOfMotion& eye : eye_motion_.eyes) {
+        for (const std::string* name :
+             {&eye.inner_corner, &eye.outer_corner, &eye.upper_lid, &eye.lower_lid}) {
+            setOf(*name, "eye_motion." + eye.part);
         }
     }
     followers_.radius = unplaced_followers_radius_ * scale;
@@ -637,6 +753,8 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
         rig.followers_.radius = followers.positive("radius");
     }
     if (top.has("wrinkles")) rig.wrinkles_ = parseWrinkles(top.get("wrinkles"), origin, rig);
+    if (top.has("head_motion")) rig.head_motion_ = parseHeadMotion(top.get("head_motion"), origin);
+    if (top.has("eye_motion")) rig.eye_motion_ = parseEyeMotion(top.get("eye_motion"), origin);
     if (top.has("landmarks")) rig.readLandmarks(top.get("landmarks"), origin, "landmarks");
     rig.landmark_file_ = top.textOr("landmark_file", "");
     if (top.has("scale_landmarks")) {
@@ -651,8 +769,13 @@ Rig Rig::parse(std::string_view json_text, const std::string& origin) {
     for (const Channel& c : rig.channels_) {
         if (!c.attachments.empty() || !c.landmark_sets.empty()) rig.placed_ = false;
     }
+    // Eye landmarks are looked up when placed, so a rig with eyes is placed like one with
+    // attachments.
+    if (!rig.head_motion_.attachments.empty() || !rig.eye_motion_.eyes.empty()) rig.placed_ = false;
     if (!rig.placed_ || !rig.scale_landmarks_.empty()) rig.unplaced_ = rig.channels_;
     rig.unplaced_followers_radius_ = rig.followers_.radius;
+    rig.unplaced_head_motion_ = rig.head_motion_;
+    rig.unplaced_eye_motion_ = rig.eye_motion_;
     return rig;
 }
 
@@ -690,6 +813,12 @@ void Rig::validateAgainst(const Mesh& mesh) const {
         throw RigError("followers.anchor_part: the mesh has no part '" + followers_.anchor_part +
                        "'");
     }
+    for (const EyeOfMotion& eye : eye_motion_.eyes) {
+        if (!mesh.partIndex(eye.part))
+            throw RigError("eye_motion.eyes: the mesh has no part '" + eye.part + "'");
+    }
+    if (!eye_motion_.eyes.empty() && !mesh.partIndex(eye_motion_.lid_part))
+        throw RigError("eye_motion.lid_part: the mesh has no part '" + eye_motion_.lid_part + "'");
     for (const auto& c : channels_) {
         for (const auto& part : c.parts) {
             if (!mesh.partIndex(part)) {

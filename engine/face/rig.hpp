@@ -1,6 +1,7 @@
 #pragma once
-// The muscle rig: named channels (linear, sphincter and sheet muscles, and the jaw), their
-// geometry on the face mesh, and named landmarks. Loaded from data/face/rig.json.
+// The muscle rig: named channels (linear, sphincter and sheet muscles, the jaw, and the rigid
+// head and eye movements of FACS AU 51-58 and 61-64), their geometry on the face mesh, and named
+// landmarks. Loaded from data/face/rig.json.
 //
 // Everything is keyed by channel name; a channel's index is only its position in this rig and
 // must not be stored in files. A Rig is immutable after loading and safe to share between threads.
@@ -21,7 +22,7 @@ namespace facsimile::face {
 
 class Mesh;
 
-enum class ChannelKind { Linear, Sphincter, Sheet, Jaw };
+enum class ChannelKind { Linear, Sphincter, Sheet, Jaw, Head, Eyes };
 
 std::string_view kindName(ChannelKind kind);
 
@@ -82,6 +83,17 @@ struct JawRotation {
     std::map<std::string, float> part_weights;  ///< fixed weight for a whole mesh part
 };
 
+/// A rigid movement of the whole head (kind "head") or of both eyes (kind "eyes"). Conventions,
+/// all in the subject's own frame: yaw > 0 turns towards the subject's left, pitch > 0 is up,
+/// roll > 0 tilts the crown towards the left shoulder, forward > 0 juts the head forward.
+struct RigidMotion {
+    enum class Axis { Yaw, Pitch, Roll, Forward };
+    Axis axis{Axis::Yaw};
+    float amount{};  ///< at activation 1: degrees (yaw, pitch, roll) or cm (forward), signed
+};
+
+std::string_view axisName(RigidMotion::Axis axis);
+
 /// Which side of the closed mouth a channel may move, so a muscle can act on one lip even though
 /// the lips touch at rest. The weight is the jaw's own per-vertex weight (1 on the lower lip).
 enum class MouthMask { None, Upper, Lower };
@@ -105,6 +117,7 @@ struct Channel {
     SphincterMuscle sphincter;
     SheetMuscle sheet;
     JawRotation jaw;
+    RigidMotion motion;  ///< head and eyes channels
     /// Points given by landmark, by field name ("tail", "head", "centre", "origin", "edge",
     /// "pivot"); resolved into the fields above by Rig::place.
     std::map<std::string, Attachment> attachments;
@@ -121,6 +134,43 @@ struct SeamFollowers {
         parts;  ///< mesh parts that follow; empty when the mesh is a face alone
     std::string anchor_part{"skin"};  ///< the part they follow
     float radius{3.5f};               ///< cm from the seam where following has faded out
+};
+
+/// How the head turns on the neck (rig "head_motion"). A two-joint chain, so the head does not
+/// swivel on a stick: the head joint (near the atlas, below the ears) takes 1 - neck_share of a
+/// rotation and the neck joint (at the collar) the rest. Each vertex takes the head joint's
+/// rotation by a weight that rises across the upper neck along `blend_axis` (tilted so it passes
+/// under the chin in front and under the skull at the back), and the neck joint's by a weight that
+/// rises in height above the neck pivot, 0 at the collar, so the collar stays still.
+struct HeadMotion {
+    bool present{false};
+    glm::vec3 head_pivot{};
+    glm::vec3 neck_pivot{};
+    glm::vec3 blend_axis{0, 1, 0};  ///< unit
+    float neck_share{0.35f};
+    float head_blend_start{}, head_blend_end{};     ///< cm along blend_axis from the head pivot
+    float neck_blend_start{}, neck_blend_end{};     ///< cm above the neck pivot
+    std::map<std::string, Attachment> attachments;  ///< "head_pivot", "neck_pivot"
+};
+
+/// One eye of "eye_motion": its eyeball part (rotated about the part's centre) and the landmarks
+/// of its slit (corners for the lid region, lid margins for how open the eye is).
+struct EyeOfMotion {
+    std::string part;
+    std::string inner_corner, outer_corner, upper_lid, lower_lid;  ///< landmark names
+};
+
+/// How the eyes turn and the lids follow their pitch (rig "eye_motion"). The skin round each eye
+/// slides on the arc the slit would take about the eyeball's horizontal axis, by follow x pitch,
+/// the upper lid more than the lower as real lids do; the closer the lids are to shut, the more the
+/// lower lid follows like the upper, so a closed eye looking down never crosses its lids.
+struct EyeMotion {
+    std::vector<EyeOfMotion> eyes;
+    std::string lid_part{"skin"};
+    float upper_lid_follow{0.85f};
+    float lower_lid_follow{0.35f};
+    float lid_reach_above{1.5f};  ///< cm above the slit where the lid's following has faded out
+    float lid_reach_below{1.2f};
 };
 
 /// One crease pattern of the skin (forehead lines, crow's feet, ...): a height map in one colour
@@ -180,7 +230,8 @@ class Rig {
 
     /// Lands every attachment on `mesh`: each point becomes its landmark's position (the mean of
     /// its vertices) plus its offset times the scale, and every length of every channel
-    /// (fall-offs, ellipse axes, depths, strengths, reaches, ramps, the followers' radius) is
+    /// (fall-offs, ellipse axes, depths, strengths, reaches, ramps, the followers' radius, the
+    /// head's blends and forward movement, the lids' reaches) is
     /// multiplied by the scale.
     /// The scale is the distance between the two landmarks named by "scale_landmarks" on this
     /// mesh over "reference_span" (1 when the rig gives none). Idempotent per rig: a placed rig
@@ -199,6 +250,10 @@ class Rig {
 
     /// How the rest of the head follows the face (no parts when the mesh is a face alone).
     const SeamFollowers& followers() const { return followers_; }
+    /// The head-on-neck chain (present false when the rig has none: head channels then do
+    /// nothing) and the eyes (no eyes: eye channels do nothing).
+    const HeadMotion& headMotion() const { return head_motion_; }
+    const EyeMotion& eyeMotion() const { return eye_motion_; }
 
     /// Checks every vertex reference against a mesh; throws RigError when one is out of range.
     void validateAgainst(const Mesh& mesh) const;
@@ -206,6 +261,10 @@ class Rig {
   private:
     std::vector<Channel> channels_;
     SeamFollowers followers_;
+    HeadMotion head_motion_;
+    HeadMotion unplaced_head_motion_;
+    EyeMotion eye_motion_;
+    EyeMotion unplaced_eye_motion_;
     Wrinkles wrinkles_;
     std::map<std::string, int> landmarks_;
     std::map<std::string, std::vector<int>> landmark_sets_;

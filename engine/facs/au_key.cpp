@@ -30,6 +30,10 @@ std::string checkParts(const std::vector<int>& parts) {
 
 }  // namespace
 
+bool isHeadOrEyePosition(int au) {
+    return (au >= 51 && au <= 58) || (au >= 61 && au <= 64);
+}
+
 bool isFacsCode(int au) {
     if (au < kFirstAuCode || au > kLastAuCode) return false;
     return std::find(kUnassigned.begin(), kUnassigned.end(), au) == kUnassigned.end();

@@ -18,6 +18,10 @@ inline constexpr int kLastAuCode = 64;
 /// True for the FACS codes in 1..64. 3, 40, 47-50, 59 and 60 are numbers FACS never assigned.
 bool isFacsCode(int au);
 
+/// True for the head positions (51-58) and eye positions (61-64): the whole head or both eyes
+/// move, so these codes have no left or right form.
+bool isHeadOrEyePosition(int au);
+
 /// All FACS codes in ascending order.
 const std::vector<int>& allFacsCodes();
 

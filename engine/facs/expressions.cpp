@@ -104,8 +104,51 @@ const NamedExpression* ExpressionSet::find(std::string_view name) const {
     return nullptr;
 }
 
+std::optional<Expression> ExpressionSet::composeWithNames(std::string_view text) const {
+    if (text.find('+') == std::string_view::npos ||
+        text.find_first_of("{},") != std::string_view::npos)
+        return std::nullopt;
+    Expression composed;
+    std::vector<std::string> origins;  // the token each unit came from, for messages
+    bool any_name = false;
+    std::size_t start = 0;
+    while (start <= text.size()) {
+        const std::size_t plus = std::min(text.find('+', start), text.size());
+        const std::string_view token = text.substr(start, plus - start);
+        Expression part;
+        if (const NamedExpression* named = find(token)) {
+            any_name = true;
+            part = named->expression;
+        } else {
+            try {
+                part = parseExpression(token);
+            } catch (const NotationError& e) {
+                if (!any_name && plus == text.size()) return std::nullopt;
+                throw NotationError(start + e.position(), e.reason());
+            }
+        }
+        for (const AuActivation& unit : part.units) {
+            for (std::size_t i = 0; i < composed.units.size(); ++i) {
+                const AuActivation& earlier = composed.units[i];
+                const bool sides_overlap = earlier.side == Side::Both || unit.side == Side::Both ||
+                                           earlier.side == unit.side;
+                if (earlier.au == unit.au && sides_overlap)
+                    throw NotationError(start, "AU " + std::to_string(unit.au) +
+                                                   " appears twice (in '" + origins[i] +
+                                                   "' and in '" + std::string(trim(token)) + "')");
+            }
+            composed.units.push_back(unit);
+            origins.emplace_back(trim(token));
+        }
+        start = plus + 1;
+    }
+    if (!any_name) return std::nullopt;
+    return composed;
+}
+
 Expression ExpressionSet::resolve(std::string_view text) const {
     if (const NamedExpression* named = find(text)) return named->expression;
+    if (std::optional<Expression> composed = composeWithNames(text)) return *composed;
     try {
         return parseExpression(text);
     } catch (const NotationError&) {

@@ -9,6 +9,7 @@
 // Immutable after loading.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,9 +42,14 @@ class ExpressionSet {
     /// The expression with this name, ignoring case and surrounding whitespace, or nullptr.
     const NamedExpression* find(std::string_view name) const;
 
-    /// An expression name or any notation text. Throws NotationError for text that is neither;
+    /// An expression name, any notation text, or names and AUs joined by '+' ("happiness+51C").
+    /// Throws NotationError for text that is none of these;
     /// for a word that is not a known name the reason lists the known names.
     Expression resolve(std::string_view text) const;
+    /// "happiness+51C+64B": expression names and AUs joined by '+', their units in the order
+    /// written. nullopt when no part is a name (plain notation). Throws NotationError for a part
+    /// that is neither, or an AU given twice (in a name and again after it).
+    std::optional<Expression> composeWithNames(std::string_view text) const;
 
   private:
     std::vector<NamedExpression> entries_;

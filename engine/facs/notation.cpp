@@ -82,6 +82,7 @@ class Parser {
     AuActivation token() {
         AuActivation unit;
         if (atEnd() || peek() == '+' || peek() == ',') fail(pos_, "empty token");
+        const std::size_t side_position = pos_;
         const char first = upper(peek());
         if (first == 'L' || first == 'R') {
             unit.side = first == 'L' ? Side::Left : Side::Right;
@@ -101,6 +102,14 @@ class Parser {
         if (ec != std::errc() || ptr != code.data() + code.size() || !isFacsCode(au))
             fail(code_start, "AU " + std::string(code) + " is not a FACS code");
         unit.au = au;
+        if (unit.side != Side::Both && isHeadOrEyePosition(au)) {
+            fail(side_position,
+                 "AU " + std::string(code) +
+                     (au < 61 ? " is a head position: the whole head moves, so it has no left or "
+                                "right form (for a sideways tilt write 55 or 56)"
+                              : " is an eye position: both eyes move together, so it has no left "
+                                "or right form"));
+        }
         const std::size_t code_end = pos_;
         skipSpace();
         if (atEnd()) return unit;

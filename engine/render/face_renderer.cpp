@@ -203,6 +203,9 @@ glm::vec3 kindColour(face::ChannelKind kind) {
             return {0.55f, 0.90f, 0.45f};
         case face::ChannelKind::Jaw:
             return {0.95f, 0.80f, 0.30f};
+        case face::ChannelKind::Head:
+        case face::ChannelKind::Eyes:
+            return {0.80f, 0.55f, 0.95f};
     }
     return glm::vec3(1.0f);
 }
@@ -268,7 +271,19 @@ std::vector<LineVertex> overlayLines(const face::Rig& rig, int selected) {
                         colour);
                 break;
             }
+            case face::ChannelKind::Head:
+            case face::ChannelKind::Eyes:
+                break;  // drawn once below, not per channel
         }
+    }
+    // The head's two joints: a cross at each pivot, joined like the neck they span.
+    if (const face::HeadMotion& head = rig.headMotion(); head.present) {
+        const glm::vec3 colour = kindColour(face::ChannelKind::Head);
+        for (const glm::vec3& pivot : {head.head_pivot, head.neck_pivot}) {
+            addLine(lines, pivot - glm::vec3(0.6f, 0, 0), pivot + glm::vec3(0.6f, 0, 0), colour);
+            addLine(lines, pivot - glm::vec3(0, 0.6f, 0), pivot + glm::vec3(0, 0.6f, 0), colour);
+        }
+        addLine(lines, head.neck_pivot, head.head_pivot, colour * 0.7f);
     }
     return lines;
 }
@@ -431,6 +446,21 @@ std::vector<float> FaceRenderer::influenceMagnitudes(const face::FaceModel& mode
     const auto& c = model.rig.channel(static_cast<std::size_t>(channel));
     if (c.kind == face::ChannelKind::Jaw) {
         heat = model.influence.jawWeights();
+        return heat;
+    }
+    const face::HeadMotionWeights& motion = model.influence.headMotion();
+    if (c.kind == face::ChannelKind::Head && !motion.head.empty()) {
+        // How much of a head turn each vertex takes: both joints' shares.
+        const float neck_share = model.rig.headMotion().neck_share;
+        for (std::size_t v = 0; v < heat.size(); ++v)
+            heat[v] = (1.0f - neck_share) * motion.head[v] + neck_share * motion.neck[v];
+        return heat;
+    }
+    if (c.kind == face::ChannelKind::Eyes) {
+        for (const face::EyeWeights& eye : motion.eyes) {
+            for (std::uint32_t v : eye.eyeball) heat[v] = 1.0f;
+            for (const auto& lid : eye.lids) heat[lid.vertex] = std::max(lid.upper, lid.lower);
+        }
         return heat;
     }
     float largest = 0.0f;

@@ -9,12 +9,15 @@
 //    column and AUxx_r columns, found by name). One packet per frame: each AU at AUxx_r / 5,
 //    clipped to 0..1 and rounded to 3 decimals; AUs below kOpenFaceIntensityFloor are left out;
 //    frames with `success` 0 (no face found) are the neutral packet "{}". Timed by `timestamp`.
+//    Head pose and gaze, where the CSV has them, become AU 51-58 and 61-64 less a per-session
+//    baseline (openface.hpp).
 //
 // Every packet is the canonical text of facs::formatPacket: the paper's bytes, no spaces.
 
 #include <cstddef>
 #include <filesystem>
 #include <istream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -41,6 +44,26 @@ class SourceError : public std::runtime_error {
 };
 
 enum class SourceKind { Script, OpenFace };
+
+/// Where the neutral head and gaze of an OpenFace session are taken from: people look at a
+/// screen below the camera, and the camera is rarely straight ahead, so raw angles carry an offset
+/// of 0.1-0.3 rad in every recording.
+enum class BaselineMode {
+    Median,  ///< the median over the whole clip's face-found frames (a recorded file)
+    Start,   ///< the median over the first `baseline_seconds` (causal: a live feed)
+    None,    ///< raw angles: 0 rad is straight at the camera (and no AU 57/58: no zero distance)
+};
+std::string_view baselineModeName(BaselineMode mode);
+/// "median", "start" or "none"; nullopt otherwise.
+std::optional<BaselineMode> parseBaselineMode(std::string_view text);
+
+/// How an OpenFace CSV becomes AUs beyond its AUxx_r columns.
+struct OpenFaceOptions {
+    bool head_pose{true};  ///< pose_R* and pose_Tz -> AU 51-58
+    bool gaze{true};       ///< gaze_angle_* less head pose -> AU 61-64
+    BaselineMode baseline{BaselineMode::Median};
+    double baseline_seconds{2.0};  ///< Start: the opening window
+};
 
 struct SourceFrame {
     std::string packet;   ///< exact wire bytes
@@ -72,14 +95,16 @@ StreamSource parseScript(std::string_view text, const std::string& origin,
 /// `timestamp` or AU intensity columns, a row with the wrong number of fields (a truncated file),
 /// a value that is not a number, a timestamp that goes back in time or lies more than
 /// kMaxSourceSeconds after the first, or no frames at all.
-StreamSource parseOpenFaceCsv(std::istream& input, const std::string& origin);
+StreamSource parseOpenFaceCsv(std::istream& input, const std::string& origin,
+                              const OpenFaceOptions& options = {});
 
 /// True when a CSV header line (fields separated by ',' with optional spaces) is OpenFace's.
 bool isOpenFaceHeader(std::string_view header_line);
 
 /// Loads a source file, telling scripts and OpenFace CSV apart by the first line. A `.csv` file
 /// whose header is not OpenFace's is an error rather than a script. Throws SourceError.
-StreamSource loadSource(const std::filesystem::path& path, const facs::ExpressionSet* names);
+StreamSource loadSource(const std::filesystem::path& path, const facs::ExpressionSet* names,
+                        const OpenFaceOptions& openface = {});
 
 /// The paper's six basic expressions in Table 4's order (surprise, fear, disgust, anger,
 /// happiness, sadness), by name from `names`: the GUI's demo stream. Throws SourceError when a

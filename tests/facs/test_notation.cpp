@@ -203,7 +203,8 @@ TEST_CASE("parse, format, parse round-trips for random expressions") {
         const int count = count_dist(random);
         for (int i = 0; i < count; ++i) {
             const int au = pool[static_cast<std::size_t>(i)];
-            switch (side_dist(random)) {
+            // Head and eye positions have no sides (the notation refuses L51).
+            switch (isHeadOrEyePosition(au) ? 0 : side_dist(random)) {
                 case 0:
                 case 1:
                     expression.units.push_back({au, intensity(), Side::Both});

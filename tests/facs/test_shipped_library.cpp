@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <glm/geometric.hpp>
 #include <string>
 
 #include "face/face_model.hpp"
@@ -158,7 +159,7 @@ namespace {
 // What one AU at E must do to one named landmark, in millimetres on the shipped head (1 cm of the
 // mesh is 10 mm of a face of average size: the eye corners are 89 mm apart). Each row is an
 // appearance change from the FACS Manual's description of the AU.
-enum class Along { Up, Down, Outward, Inward, Forward, Back };
+enum class Along { Up, Down, Outward, Inward, Forward, Back, Left, Right };
 
 struct Movement {
     int au;
@@ -183,6 +184,10 @@ float movedMm(const Shape& s, const Shape& rest, const char* landmark, Along alo
             return 10.0f * d.z;
         case Along::Back:
             return -10.0f * d.z;
+        case Along::Left:  // the subject's own
+            return 10.0f * d.x;
+        case Along::Right:
+            return -10.0f * d.x;
     }
     return 0.0f;
 }
@@ -244,7 +249,41 @@ const Movement kMovements[] = {
     {44, "lower_eyelid_left", Along::Up, 2.0f},
     {45, "upper_eyelid_right", Along::Down, 3.0f},
     {46, "upper_eyelid_left", Along::Down, 3.0f},
+    // Head positions at E (40 degrees; 3 cm for 57 and 58): the nose tip lies about 12 cm in
+    // front of the neck's joints.
+    {51, "nose_tip", Along::Left, 40.0f},
+    {52, "nose_tip", Along::Right, 40.0f},
+    {53, "nose_tip", Along::Up, 30.0f},
+    {53, "chin", Along::Up, 30.0f},
+    {54, "nose_tip", Along::Down, 30.0f},
+    {55, "forehead_top", Along::Left, 40.0f},
+    {56, "forehead_top", Along::Right, 40.0f},
+    {57, "nose_tip", Along::Forward, 25.0f},
+    {58, "nose_tip", Along::Back, 25.0f},
+    // Eye positions move the eyeballs, which have no skin landmark (see the eye tests below);
+    // the lids follow the pitch.
+    {63, "upper_eyelid_left", Along::Up, 1.0f},
+    {63, "upper_eyelid_right", Along::Up, 1.0f},
+    {64, "upper_eyelid_left", Along::Down, 2.0f},
+    {64, "upper_eyelid_right", Along::Down, 2.0f},
 };
+
+// The front-most vertex of an eyeball part at rest (the centre of the cornea), and where it is in
+// a shape.
+glm::vec3 pupilOf(const Shape& s, const char* part) {
+    const auto& mesh = shipped().model.mesh;
+    const auto index = mesh.partIndex(part);
+    REQUIRE(index);
+    std::size_t front = 0;
+    float best = -1e9f;
+    for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
+        if (mesh.vertex_part[v] == *index && mesh.positions[v].z > best) {
+            best = mesh.positions[v].z;
+            front = v;
+        }
+    }
+    return s.positions[front];
+}
 
 }  // namespace
 
@@ -263,6 +302,7 @@ TEST_CASE("every single AU the library calibrates has a geometric check") {
         if (!shipped().library.find(au)) continue;
         bool checked = false;
         for (const Movement& m : kMovements) checked = checked || m.au == au;
+        checked = checked || (au >= 61 && au <= 62);  // the eye tests below
         CAPTURE(au);
         CHECK(checked);
     }
@@ -274,4 +314,31 @@ TEST_CASE("AU 43, 45 and 46 close the eye; AU 46 only the left one (a wink)") {
     Shape wink = shapeOf(46);
     CHECK(wink.at("upper_eyelid_left").y - wink.at("lower_eyelid_left").y < 0.03f);
     CHECK(wink.at("upper_eyelid_right").y - wink.at("lower_eyelid_right").y > 0.4f * open);
+}
+
+TEST_CASE("AU 61-64 turn both eyeballs the subject's way, and the lids follow a look down") {
+    const Shape rest = restShape();
+    struct Look {
+        int au;
+        glm::vec3 direction;  // +x is the subject's left
+    };
+    for (const Look& look :
+         {Look{61, {1, 0, 0}}, Look{62, {-1, 0, 0}}, Look{63, {0, 1, 0}}, Look{64, {0, -1, 0}}}) {
+        const Shape shape = shapeOf(look.au);
+        for (const char* eye : {"eye_left", "eye_right"}) {
+            const float moved =
+                10.0f * glm::dot(pupilOf(shape, eye) - pupilOf(rest, eye), look.direction);
+            INFO("AU " << look.au << " " << eye << ": the pupil moved " << moved << " mm");
+            CHECK(moved > 5.0f);  // 30 degrees on a 14 mm eyeball: about 7 mm
+        }
+    }
+    // Looking down the upper lid lowers with the eye, the lower lid a little, so the eye narrows
+    // and stays open.
+    const Shape down = shapeOf(64);
+    const float upper = rest.at("upper_eyelid_left").y - down.at("upper_eyelid_left").y;
+    const float lower = rest.at("lower_eyelid_left").y - down.at("lower_eyelid_left").y;
+    CHECK(upper > lower);
+    CHECK(lower > 0.0f);
+    CHECK(eyeOpening(down) > 0.3f * eyeOpening(rest));
+    CHECK(eyeOpening(down) < eyeOpening(rest));
 }

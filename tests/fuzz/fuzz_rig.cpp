@@ -59,6 +59,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 for (int vertex : channel.jaw.follow_vertices) FUZZ_CHECK(vertex >= 0);
                 for (int vertex : channel.jaw.anchor_vertices) FUZZ_CHECK(vertex >= 0);
                 break;
+            case face::ChannelKind::Head:
+            case face::ChannelKind::Eyes:
+                FUZZ_CHECK(std::isfinite(channel.motion.amount) && channel.motion.amount != 0.0f);
+                FUZZ_CHECK(channel.min_value >= 0.0f);
+                break;
         }
     }
     for (const auto& [name, vertex] : rig.landmarks()) FUZZ_CHECK(vertex >= 0);

@@ -712,10 +712,11 @@ TEST_CASE("the real OpenFace clip streams end to end") {
     CHECK(snapshot.counters.errors == 0);
     // Ever-different packets share the overflow row once the table is full.
     CHECK(snapshot.expressions.size() <= stream::StatisticsTable::kMaxRows + 1);
-    // Most of the clip's 17 AUs are not in the test library: each is reported once, not per packet.
+    // Most of the clip's 17 AUs and its 10 head and eye AUs are not in the test library: each is
+    // reported once, not per packet.
     CHECK(std::count_if(snapshot.log.begin(), snapshot.log.end(), [](const stream::LogEntry& e) {
               return e.text.find("not in the AU library") != std::string::npos;
-          }) <= 17);
+          }) <= 27);
 }
 
 TEST_CASE("refresh copies only what changed, and ends equal to a full snapshot") {

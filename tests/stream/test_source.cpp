@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "facs/au_key.hpp"
 #include "facs/expressions.hpp"
 #include "skip.hpp"
 #include "stream/source.hpp"
@@ -96,9 +97,12 @@ TEST_CASE("a script line whose packet would exceed 1 KiB is refused") {
     for (int au : {1,  2,  4,  5,  6,  7,  9,  10, 11, 12, 13, 14, 15, 16, 17, 18, 20, 21,
                    22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39,
                    41, 42, 43, 44, 45, 46, 51, 52, 53, 54, 55, 56, 57, 58, 61, 62, 63, 64})
-        for (const char* side : {"L", "R"})
-            line +=
-                (line.empty() ? "" : "+") + std::string(side) + std::to_string(au) + ":0.123457";
+        for (const char* side : {"L", "R"}) {
+            if (facs::isHeadOrEyePosition(au) && side[0] == 'R') continue;
+            line += (line.empty() ? "" : "+") +
+                    std::string(facs::isHeadOrEyePosition(au) ? "" : side) + std::to_string(au) +
+                    ":0.123457";
+        }
     CHECK_THROWS_WITH_AS(stream::parseScript("1\n" + line + "\n", "big.txt", nullptr),
                          doctest::Contains("big.txt:2: the packet would be"), SourceError);
 }
@@ -119,9 +123,10 @@ TEST_CASE("OpenFace rows become packets: AU_r / 5, clipped, rounded, floored; no
     // Appended rather than `std::string(kSmallHeader) + "..."`: on that temporary GCC 12 reports
     // a false -Warray-bounds once the test is inlined into a unity batch.
     std::string clip = kSmallHeader;
-    clip += "1, 0, 0.000, 0.98, 1, 1.74, 5.80, -0.10, 1\n"
-            "2, 0, 0.040, 0.98, 1, 0.24, 1.00, 0.25, 0\n"
-            "3, 0, 0.080, 0.10, 0, 3.00, 3.00, 3.00, 1\n";
+    clip +=
+        "1, 0, 0.000, 0.98, 1, 1.74, 5.80, -0.10, 1\n"
+        "2, 0, 0.040, 0.98, 1, 0.24, 1.00, 0.25, 0\n"
+        "3, 0, 0.080, 0.10, 0, 3.00, 3.00, 3.00, 1\n";
     const StreamSource source = csv(clip);
     CHECK(source.kind == stream::SourceKind::OpenFace);
     CHECK(source.timed);
@@ -191,10 +196,12 @@ TEST_CASE("the real OpenFace clip: 490 frames over 19.56 s") {
     CHECK(source.durationSeconds() == doctest::Approx(19.56));
     CHECK(source.frames[1].seconds == doctest::Approx(0.04));
     // Frame 1 of the clip, AU_r / 5 with AUs under 0.05 (AU02, AU05, AU09, AU15, AU23, AU25)
-    // left out.
+    // left out; then its pose and gaze less the clip's medians (worked out from the CSV's columns
+    // by hand): pitch +0.041 rad (54), roll -0.311 (56), 31.6 mm further away (58, clipped at
+    // 30), eyes 6.1 degrees left (61) and 5.7 down (64).
     CHECK(source.frames[0].packet ==
           "{1:0.1,4:0.124,6:0.208,7:0.37,10:0.186,12:0.348,14:0.446,17:0.202,20:0.094,26:0.074,"
-          "45:0.476}");
+          "45:0.476,54:0.059,56:0.445,58,61:0.202,64:0.189}");
     for (const stream::SourceFrame& frame : source.frames) {
         CHECK(frame.packet.size() <= 1024);
         CHECK(frame.packet.find(' ') == std::string::npos);
