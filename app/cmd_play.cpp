@@ -23,6 +23,7 @@
 #include "facs/blender.hpp"
 #include "facs/channel_set.hpp"
 #include "facs/expressions.hpp"
+#include "facs/idle_motion.hpp"
 #include "facs/library.hpp"
 #include "render/offscreen_renderer.hpp"
 #include "stream/clock.hpp"
@@ -51,6 +52,7 @@ struct PlayArguments {
     bool verbose = false;
     std::string extensions;
     int reconnect = 0;  ///< attempts in a row after a failed session; 0 never
+    bool idle = false;  ///< idle head sway and blinks (facs/idle_motion.hpp)
 };
 
 /// The pause before each reconnection attempt, so a server that is restarting has time to listen.
@@ -211,6 +213,8 @@ void runPlay(PlayArguments& args) {
 
     face::FaceModel model = face::FaceModel::loadDefault();
     stream::PlayerResources resources = loadResources(args, model);
+    std::optional<facs::IdleMotion> idle;
+    if (args.idle) idle.emplace(model.rig, resources.library);
 
     std::unique_ptr<render::OffscreenRenderer> renderer;
     std::filesystem::path frames_dir;
@@ -251,6 +255,14 @@ void runPlay(PlayArguments& args) {
 
     player->start();
     std::vector<glm::vec3> positions, normals;
+    std::vector<float> shown;  // the played activations, with --idle's sway and blinks
+    const auto started = clock.now();
+    auto withIdle = [&](const std::vector<float>& played) -> const std::vector<float>& {
+        if (!idle) return played;
+        shown = played;
+        idle->apply(std::chrono::duration<double>(clock.now() - started).count(), shown);
+        return shown;
+    };
     std::uint64_t printed = 0;
     std::size_t frame_index = 0;
     auto next_tick = std::chrono::steady_clock::now();
@@ -306,14 +318,14 @@ void runPlay(PlayArguments& args) {
                 continue;
             }
             render::Image image = renderer->render(
-                frame.activations, render::OrbitCamera::preset(render::ViewPreset::Front),
+                withIdle(frame.activations), render::OrbitCamera::preset(render::ViewPreset::Front),
                 render::RenderOptions{}, size.width, size.height);
             char name[32];
             std::snprintf(name, sizeof name, "frame_%06zu.png", frame_index++);
             render::writePng(frames_dir / name, image);
             video.advance(frame_step);
         } else {
-            model.deform(frame.activations, positions, normals);
+            model.deform(withIdle(frame.activations), positions, normals);
             next_tick += frame_step;
             std::this_thread::sleep_until(next_tick);
         }
@@ -393,6 +405,9 @@ void addPlayCommand(CLI::App& app) {
     command->add_option("--fps", args->fps, "update rate; with --frames the animation's frame rate")
         ->capture_default_str();
     command->add_flag("-v,--verbose", args->verbose, "print every packet as it arrives");
+    command->add_flag("--idle", args->idle,
+                      "liveliness for sources without pose or blinks: a slow head sway (when the "
+                      "stream moves no head channel) and spontaneous blinks, about 17 a minute");
     command
         ->add_option("--silence-timeout", args->settings.silence_timeout_seconds,
                      "seconds without a byte from the server, while not paused, after which the "

@@ -92,6 +92,11 @@ void NetworkPanel::drawSettings(SuiteState& state) {
     if (ImGui::RadioButton("Maximum", mixer == 1)) s.mixer = facs::MixerKind::Maximum;
     drawStreamMode();
     if (running) ImGui::EndDisabled();
+    ImGui::Checkbox("Idle sway and blinks", &session_.idle_motion);
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Liveliness for streams without head pose or blinks: a slow head sway while the "
+            "stream moves no head channel, and about 17 blinks a minute. Off while calibrating.");
 
     // Each problem under the field's label on this panel.
     std::vector<std::string> problems;

@@ -171,10 +171,12 @@ bool StreamSession::start(SuiteState& state) {
             player_settings.port = demo_->port();
         }
         stream::PlayerResources resources{state.library, state.data.rules, state.data.expressions};
+        idle_.emplace(state.model.rig, state.library);
         player_ = std::make_unique<stream::Player>(player_settings, std::move(resources), clock_);
         player_->start();
         player_->refresh(snapshot_);
         clock_.setPaused(false);
+        started_ = clock_.now();
         state.setStatus("Connecting to " +
                         stream::formatHostPort(player_settings.host, player_settings.port) +
                         (use_demo_server ? " (the local demo server)" : ""));
@@ -293,6 +295,8 @@ void StreamSession::update(SuiteState& state) {
         if (auto index = state.model.rig.channelIndex(channels[i].name))
             values[*index] = frame.activations[i];
     }
+    if (idle_motion && idle_)
+        idle_->apply(std::chrono::duration<double>(clock_.now() - started_).count(), values);
     if (values != state.activations) state.setActivations(values);
 }
 

@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "facs/idle_motion.hpp"
 #include "stream/clock.hpp"
 #include "stream/encoding.hpp"
 #include "stream/player.hpp"
@@ -83,6 +84,9 @@ class StreamSession {
     /// "Extensions"): full is the paper's protocol, with no hello at all. The tolerance and step
     /// are the demo server's encoder settings.
     stream::EncoderSettings encoding;
+    /// Idle head sway and blinks on the streamed face (facs/idle_motion.hpp), for sources that
+    /// send no pose or blinks. Off by default; may change while a session runs.
+    bool idle_motion = false;
 
     /// The panel's fields from the user's settings, and back. Unknown names keep the defaults.
     void applyPreferences(const NetworkPreferences& preferences);
@@ -128,6 +132,8 @@ class StreamSession {
     void reap();
 
     PausableClock clock_;
+    std::optional<facs::IdleMotion> idle_;
+    stream::Clock::time_point started_{};
     std::unique_ptr<stream::Server> demo_;
     std::unique_ptr<stream::Player> player_;
     std::vector<Retired> retiring_;
