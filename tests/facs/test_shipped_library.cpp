@@ -8,8 +8,11 @@
 #include <string>
 
 #include "face/face_model.hpp"
+#include "facs/blender.hpp"
 #include "facs/evaluate.hpp"
+#include "facs/expressions.hpp"
 #include "facs/library.hpp"
+#include "facs/notation.hpp"
 
 using namespace facsimile;
 
@@ -341,4 +344,36 @@ TEST_CASE("AU 61-64 turn both eyeballs the subject's way, and the lids follow a 
     CHECK(lower > 0.0f);
     CHECK(eyeOpening(down) > 0.3f * eyeOpening(rest));
     CHECK(eyeOpening(down) < eyeOpening(rest));
+}
+
+TEST_CASE("head and eye AUs compose with every shipped expression, and the rules keep them") {
+    const auto& face = shipped();
+    const facs::Blender rules =
+        facs::Blender::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/facs/cooccurrence.json");
+    const facs::ExpressionSet names =
+        facs::ExpressionSet::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/expressions.json");
+    for (const std::string& name : names.names()) {
+        CAPTURE(name);
+        const facs::Expression alone = names.resolve(name);
+        const facs::Expression moved = names.resolve(name + "+51C+64B");
+        CHECK(moved.units.size() == alone.units.size() + 2);
+        for (facs::MixerKind mixer : {facs::MixerKind::Average, facs::MixerKind::Maximum}) {
+            const facs::Evaluation plain = facs::evaluate(alone, face.library, &rules, mixer);
+            const facs::Evaluation result = facs::evaluate(moved, face.library, &rules, mixer);
+            // The head and eyes take their AUs' values whatever the mixer (no other AU uses
+            // their channels), and the face's own channels are as without them.
+            CHECK(result.muscles.at("Head_Turn_Left") == doctest::Approx(0.6));
+            CHECK(result.muscles.at("Eyes_Down") == doctest::Approx(0.4));
+            for (const auto& [channel, value] : plain.muscles) {
+                if (channel == "Head_Turn_Left" || channel == "Eyes_Down") continue;
+                CAPTURE(channel);
+                CHECK(result.muscles.at(channel) == doctest::Approx(value));
+            }
+        }
+    }
+    // Opposite movements: the rules keep one of the two.
+    const facs::Evaluation both = facs::evaluate(facs::parseExpression("51C+52A"), face.library,
+                                                 &rules, facs::MixerKind::Average);
+    CHECK(both.muscles.at("Head_Turn_Left") == doctest::Approx(0.6));
+    CHECK(both.muscles.at("Head_Turn_Right") == 0.0f);
 }
