@@ -91,6 +91,8 @@ std::string_view serverFlag(stream::ServerField field) {
             return "--rate";
         case stream::ServerField::MaxClients:
             return "--max-clients";
+        case stream::ServerField::Threads:
+            return "--threads";
         case stream::ServerField::AckTimeout:
             return "--ack-timeout";
         case stream::ServerField::Mode:

@@ -26,13 +26,16 @@
 namespace facsimile::app {
 namespace {
 
-const std::set<std::string> kParts{"deform", "render", "suite", "latency", "throughput", "fanout"};
+const std::set<std::string> kParts{"deform",     "render", "suite", "latency",
+                                   "throughput", "fanout", "nats"};
 
 struct BenchArguments {
     std::string only = "deform,render,suite,latency,throughput,fanout";
     std::string clip;
     std::string clients = "10,100,1000";
     std::string windows = "1,4,16,64";
+    std::string threads = "1";
+    std::string nats;  ///< nats://A,B,C/SUBJECT: a cluster the user started, for --only nats
     std::string size = "1024x768";
     bool quick = false;
 };
@@ -153,25 +156,98 @@ void benchThroughput(const stream::StreamSource* clip, const stream::PlayerResou
     }
 }
 
-void benchFanOut(const stream::StreamSource* clip, const std::vector<int>& clients, bool quick) {
+void benchFanOut(const stream::StreamSource* clip, const std::vector<int>& clients,
+                 const std::vector<int>& threads, bool quick) {
     section("fan-out: raw clients receiving the clip at its own rate, stop and wait");
     if (!clip || !clip->timed) {
         std::printf("skipped: give an OpenFace clip with --clip FILE\n");
         return;
     }
     const std::size_t frames = quick ? 10 : 0;
-    std::printf("%8s %7s %9s %9s %13s %15s %12s %12s %13s\n", "clients", "frames", "completed",
-                "kept up", "server core", "per client", "worst lag", "p99 lag", "client pool");
+    std::printf("%8s %8s %7s %9s %9s %13s %15s %12s %12s %13s\n", "threads", "clients", "frames",
+                "completed", "kept up", "server core", "per client", "worst lag", "p99 lag",
+                "client pool");
     for (int count : clients) {
-        const bench::FanOutReport r = bench::measureFanOut(*clip, count, frames);
-        std::printf("%8d %7zu %9zu %9zu %12.1f%% %14.3f%% %9.1f ms %9.1f ms %12.1f%%\n", r.clients,
-                    r.frames, r.completed, r.kept_up, r.serverCorePercent(),
-                    r.serverCorePercentPerClient(), r.worst_lag_ms, r.p99_lag_ms,
-                    r.clientCorePercent());
-        std::fflush(stdout);
+        std::vector<std::size_t> kept_up;
+        for (int thread_count : threads) {
+            const bench::FanOutReport r = bench::measureFanOut(*clip, count, frames, thread_count);
+            kept_up.push_back(r.kept_up);
+            std::printf("%8d %8d %7zu %9zu %9zu %12.1f%% %14.3f%% %9.1f ms %9.1f ms %12.1f%%\n",
+                        r.server_threads, r.clients, r.frames, r.completed, r.kept_up,
+                        r.serverCorePercent(), r.serverCorePercentPerClient(), r.worst_lag_ms,
+                        r.p99_lag_ms, r.clientCorePercent());
+            std::fflush(stdout);
+        }
+        // The same client count at each thread count, in one run: how much more kept up.
+        for (std::size_t i = 1; i < threads.size(); ++i) {
+            std::printf("%d clients: kept up at %d threads / at %d: %zu / %zu", count, threads[i],
+                        threads.front(), kept_up[i], kept_up.front());
+            if (kept_up.front() == 0)
+                std::printf(" (none kept up at %d)\n", threads.front());
+            else
+                std::printf(" = %.2f\n",
+                            static_cast<double>(kept_up[i]) / static_cast<double>(kept_up.front()));
+        }
     }
     std::printf("kept up: every packet within one frame (%.0f ms) of its timestamp\n",
                 1000.0 * clip->durationSeconds() / static_cast<double>(clip->frames.size() - 1));
+}
+
+/// Through a NATS cluster the user started: messages per second from the first member to the
+/// last, then the clip published on the first member and relayed from each other member (or the
+/// only one) to raw clients, `clients` in all, at each thread count.
+void benchNats(const stream::StreamSource* clip, const std::string& url,
+               const std::vector<int>& clients, const std::vector<int>& threads, bool quick) {
+    section("NATS: messages per second, and the clip through relays (docs/scaling.md)");
+    if (url.empty()) {
+        std::printf("skipped: give a running NATS cluster with --nats nats://A,B,C/SUBJECT\n");
+        return;
+    }
+    stream::NatsAddress address;
+    try {
+        address = stream::parseNatsAddress(url);
+    } catch (const std::invalid_argument& error) {
+        throw CommandError(std::string("--nats ") + error.what());
+    }
+    auto member = [&](std::size_t i) {
+        stream::NatsAddress one = address;
+        one.servers = {address.servers[i]};
+        return one;
+    };
+    const stream::NatsAddress first = member(0);
+    const stream::NatsAddress last = member(address.servers.size() - 1);
+    const std::size_t messages = quick ? 2000 : 500000;
+    const std::string packet =
+        clip ? clip->frames[clip->frames.size() / 2].packet : std::string("{1,2,5B,26:.35}");
+    const bench::NatsThroughputReport t =
+        bench::measureNatsThroughput(first, last, messages, packet);
+    std::printf("%zu messages of %zu bytes, %s -> %s: %zu received in %.3f s, %.0f messages/s\n",
+                t.messages, t.bytes, stream::natsServerUrls(first)[0].c_str(),
+                stream::natsServerUrls(last)[0].c_str(), t.received, t.seconds,
+                t.messagesPerSecond());
+    if (!clip || !clip->timed) {
+        std::printf("relay fan-out skipped: give an OpenFace clip with --clip FILE\n");
+        return;
+    }
+    std::vector<stream::NatsAddress> relays;
+    for (std::size_t i = address.servers.size() > 1 ? 1 : 0; i < address.servers.size(); ++i)
+        relays.push_back(member(i));
+    std::printf("%8s %7s %8s %9s %9s %12s %13s %12s %12s %8s\n", "threads", "relays", "clients",
+                "completed", "kept up", "relay cores", "per client", "worst lag", "p99 lag",
+                "missed");
+    for (int count : clients) {
+        const int per_relay = std::max(1, count / static_cast<int>(relays.size()));
+        for (int thread_count : threads) {
+            const bench::RelayFanOutReport r = bench::measureRelayFanOut(
+                *clip, first, relays, per_relay, quick ? 10 : 0, thread_count);
+            std::printf("%8d %7d %8d %9zu %9zu %11.1f%% %12.3f%% %9.1f ms %9.1f ms %8llu\n",
+                        thread_count, r.relays, r.fan.clients, r.fan.completed, r.fan.kept_up,
+                        r.fan.serverCorePercent(), r.fan.serverCorePercentPerClient(),
+                        r.fan.worst_lag_ms, r.fan.p99_lag_ms,
+                        static_cast<unsigned long long>(r.missed));
+            std::fflush(stdout);
+        }
+    }
 }
 
 void runBench(const BenchArguments& args) {
@@ -180,12 +256,13 @@ void runBench(const BenchArguments& args) {
         if (!kParts.count(part))
             throw CommandError("--only '" + args.only + "': '" + part +
                                "' is not one of deform, render, suite, latency, throughput, "
-                               "fanout");
+                               "fanout, nats");
         parts.insert(part);
     }
     if (parts.empty()) throw CommandError("--only is empty");
     const std::vector<int> clients = positiveList("--clients", args.clients, 5000);
     const std::vector<int> windows = positiveList("--windows", args.windows, 1000);
+    const std::vector<int> threads = positiveList("--threads", args.threads, 256);
     const ImageSize size = parseImageSize(args.size);
     std::optional<stream::StreamSource> clip;
     if (!args.clip.empty()) {
@@ -218,7 +295,11 @@ void runBench(const BenchArguments& args) {
         if (parts.count("fanout"))
             benchFanOut(clip ? &*clip : nullptr,
                         args.quick ? std::vector<int>{std::min(clients.front(), 10)} : clients,
-                        args.quick);
+                        threads, args.quick);
+        if (parts.count("nats"))
+            benchNats(clip ? &*clip : nullptr, args.nats,
+                      args.quick ? std::vector<int>{std::min(clients.front(), 10)} : clients,
+                      threads, args.quick);
     } catch (const std::runtime_error& error) {
         throw CommandError(std::string("bench: ") + error.what());
     }
@@ -234,13 +315,20 @@ void addBenchCommand(CLI::App& app) {
         "figures of docs/benchmarks.md)");
     command
         ->add_option("--only", args->only,
-                     "comma-separated: deform, render, suite, latency, throughput, fanout")
+                     "comma-separated: deform, render, suite, latency, throughput, fanout, nats")
         ->capture_default_str();
     command->add_option("--clip", args->clip,
                         "OpenFace CSV to stream (fan-out needs one; default packets: the six "
                         "basic expressions)");
     command->add_option("--clients", args->clients, "fan-out client counts")->capture_default_str();
     command->add_option("--windows", args->windows, "windows for packets per second")
+        ->capture_default_str();
+    command->add_option("--nats", args->nats,
+                        "nats: a running cluster, nats://A:4222,B:4223,C:4224/SUBJECT; publishes "
+                        "on the first member and relays from the others");
+    command
+        ->add_option("--threads", args->threads,
+                     "fan-out: server I/O thread counts, each run at every client count")
         ->capture_default_str();
     command->add_option("--size", args->size, "render size WIDTHxHEIGHT")->capture_default_str();
     command->add_flag("--quick", args->quick, "tiny runs: checks that everything works");

@@ -82,6 +82,8 @@ std::string_view flagOf(stream::PlayerField field) {
             return "--extensions";
         case stream::PlayerField::SilenceTimeout:
             return "--silence-timeout";
+        case stream::PlayerField::Subject:
+            return "the address's subject";
         case stream::PlayerField::Library:
             return "--library";
         case stream::PlayerField::Continuation:
@@ -182,6 +184,8 @@ void runPlay(PlayArguments& args) {
     args.settings.scheme = address.scheme;
     args.settings.host = address.host;
     args.settings.port = address.port;
+    args.settings.subject = address.subject;
+    args.settings.more_servers = address.more_servers;
     const std::optional<facs::MixerKind> mixer = facs::parseMixerKind(args.mixer);
     if (!mixer) throw CommandError("--mixer '" + args.mixer + "': expected average or maximum");
     args.settings.mixer = *mixer;
@@ -358,7 +362,8 @@ void addPlayCommand(CLI::App& app) {
     command
         ->add_option("ADDRESS", args->address,
                      "[SCHEME://][HOST:]PORT of the server, e.g. 9999, 10.0.0.2:9999 or "
-                     "tcp://10.0.0.2:9999 (tcp, the paper's protocol, is the default scheme)")
+                     "tcp://10.0.0.2:9999 (tcp, the paper's protocol, is the default scheme); or a "
+                     "stream on NATS: nats://HOST:PORT[,HOST:PORT...]/SUBJECT")
         ->required();
     command
         ->add_option("--buffer", args->settings.buffer_size,

@@ -4,25 +4,34 @@
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include "arguments.hpp"
 #include "commands.hpp"
 #include "face/data_paths.hpp"
 #include "facs/expressions.hpp"
 #include "facs/notation.hpp"
+#include "stream/nats_publisher.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::app {
 namespace {
 
+/// The default of --threads: one I/O thread per core.
+int coreCount() {
+    return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
 struct ServeArguments {
+    ServeArguments() { settings.threads = coreCount(); }
     std::string source;
     std::string expressions;
     stream::ServerSettings settings;
@@ -30,6 +39,8 @@ struct ServeArguments {
     bool rate_given = false;
     std::string mode = "full";
     double step = 0.02;
+    std::string publish;  ///< nats://HOST:PORT/SUBJECT, or empty
+    double key_interval = 1.0;
 };
 
 std::string pacing(const stream::StreamSource& source, const stream::ServerSettings& settings) {
@@ -41,7 +52,8 @@ std::string pacing(const stream::StreamSource& source, const stream::ServerSetti
     else
         text = "as fast as flow control allows";
     text += ", window " + std::to_string(settings.window) + ", at most " +
-            std::to_string(settings.max_clients) + " clients";
+            std::to_string(settings.max_clients) + " clients on " +
+            std::to_string(settings.threads) + " thread" + (settings.threads == 1 ? "" : "s");
     if (settings.loop) text += ", looping";
     const stream::EncoderSettings& encoding = settings.encoding;
     if (encoding.mode == stream::StreamMode::Changes)
@@ -68,6 +80,16 @@ void runServe(ServeArguments& args) {
         throw CommandError(error.what());
     }
     const std::string summary = source.describe() + "; " + pacing(source, args.settings);
+    std::optional<stream::NatsAddress> publish_to;
+    if (!args.publish.empty()) {
+        try {
+            publish_to = stream::parseNatsAddress(args.publish);
+        } catch (const std::invalid_argument& error) {
+            throw CommandError(std::string("--publish ") + error.what());
+        }
+    }
+    // The server and the publisher read the same recording, each through its own cursors.
+    auto shared = std::make_shared<stream::RecordedSource>(std::move(source));
 
     // Block the signals before the server thread exists so that it inherits the mask and only
     // sigwait() below sees them.
@@ -82,7 +104,24 @@ void runServe(ServeArguments& args) {
         std::fflush(stdout);
     };
     try {
-        stream::Server server(std::move(source), args.settings, print);
+        std::unique_ptr<stream::NatsPublisher> publisher;
+        if (publish_to) {
+            stream::NatsPublisherSettings publishing;
+            publishing.encoding = args.settings.encoding;
+            publishing.rate_hz = args.settings.rate_hz;
+            publishing.loop = args.settings.loop;
+            publishing.key_interval_seconds = args.key_interval;
+            try {
+                publisher =
+                    std::make_unique<stream::NatsPublisher>(shared, *publish_to, publishing, print);
+                publisher->start();
+            } catch (const std::invalid_argument& error) {
+                throw CommandError(std::string("--publish: ") + error.what());
+            } catch (const stream::NatsError& error) {
+                throw CommandError(std::string("--publish: ") + error.what());
+            }
+        }
+        stream::Server server(shared, args.settings, print);
         server.start();
         print("serving " + summary);
         int received = 0;
@@ -95,6 +134,9 @@ void runServe(ServeArguments& args) {
         if (!error.problems().empty())
             throw CommandError("cannot serve: " + describeServerProblems(error.problems()));
         throw CommandError(error.what());
+    } catch (const CommandError&) {
+        pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+        throw;
     }
     pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
 }
@@ -131,9 +173,21 @@ void addServeCommand(CLI::App& app) {
                      "clients served at once; one more is told \"server full\" and closed")
         ->capture_default_str();
     command
+        ->add_option("--threads", args->settings.threads,
+                     "I/O threads the players are spread over (default: one per core)")
+        ->capture_default_str();
+    command
         ->add_option("--ack-timeout", args->settings.ack_timeout_seconds,
                      "close a client that leaves a packet unacknowledged this many seconds while "
                      "not paused (0 never)")
+        ->capture_default_str();
+    command->add_option("--publish", args->publish,
+                        "also publish the stream, in --mode, to NATS: "
+                        "nats://HOST:PORT[,HOST:PORT...]/SUBJECT (docs/scaling.md)");
+    command
+        ->add_option("--key-interval", args->key_interval,
+                     "--publish with changes or keyframes: seconds between whole-face keys, the "
+                     "longest a late joiner waits (full: every frame is one)")
         ->capture_default_str();
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");

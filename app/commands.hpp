@@ -25,5 +25,6 @@ void addBlendCommand(CLI::App& app);
 void addMixCommand(CLI::App& app);
 void addEncodeCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
+void addRelayCommand(CLI::App& app);
 
 }  // namespace facsimile::app

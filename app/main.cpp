@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
     facsimile::app::addMixCommand(app);
     facsimile::app::addEncodeCommand(app);
     facsimile::app::addBenchCommand(app);
+    facsimile::app::addRelayCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -63,6 +63,10 @@ set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION graphics)
+# dpkg-shlibdeps adds the runtime package of every shared library the program links, libnats's
+# (libnats3.4 on bookworm) among them; the drivers it loads at run time are named here.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "libegl1, libgl1, libegl-mesa0, libgl1-mesa-dri")
+# `serve --publish` and `relay` talk to a NATS server, which may run on another machine.
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "nats-server")
 include(CPack)

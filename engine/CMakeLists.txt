@@ -19,7 +19,11 @@ target_compile_definitions(facsimile_face PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${
 facsimile_layer(facsimile_facs facs facsimile_face)
 facsimile_precompile(facsimile_facs nlohmann/json.hpp)
 # Networking: standalone asio (Debian libasio-dev, header-only), without Boost.
-facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads)
+# NATS: the official C client (Debian libnats-dev), for publishing, relays and direct players.
+# Through pkg-config: bookworm's CMake config names a static library the package does not ship.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NATS REQUIRED IMPORTED_TARGET libnats)
+facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads PkgConfig::NATS)
 target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
 # An atomic of a small struct (the server's std::atomic<std::optional<clockid_t>>) is a call into
 # libatomic with clang, inlined by GCC: link libatomic where the compiler needs it.

@@ -198,8 +198,25 @@ add_test(NAME "app: play checks the Figure 4 fields"
          COMMAND ${EXPECT_FAILURE} "--player-buffer 20 is larger than --buffer 10"
                  ${FACSIMILE_EXE} play 9999 --buffer 10 --player-buffer 20)
 add_test(NAME "app: play refuses a source scheme it does not know"
-         COMMAND ${EXPECT_FAILURE} "unknown source scheme 'nats' (known: tcp)" ${FACSIMILE_EXE} play
-                 nats://127.0.0.1:4222)
+         COMMAND ${EXPECT_FAILURE} "unknown source scheme 'mqtt' (known: tcp, nats)" ${FACSIMILE_EXE}
+                 play mqtt://127.0.0.1:1883)
+# NATS addresses (docs/scaling.md): a subject is required and names one stream; an unreachable
+# server is named. Port 1 on loopback: nothing listens there.
+add_test(NAME "app: play refuses a nats address without a subject"
+         COMMAND ${EXPECT_FAILURE} "'nats://127.0.0.1:4222': no subject after the server"
+                 ${FACSIMILE_EXE} play nats://127.0.0.1:4222)
+add_test(NAME "app: relay refuses a wildcard subject"
+         COMMAND ${EXPECT_FAILURE} "a wildcard ('*', '>') names many subjects, not one stream"
+                 ${FACSIMILE_EXE} relay nats://127.0.0.1:4222/face.* --port 0)
+add_test(NAME "app: relay names the NATS server it cannot reach"
+         COMMAND ${EXPECT_FAILURE} "relay: cannot connect to NATS at nats://127.0.0.1:1"
+                 ${FACSIMILE_EXE} relay nats://127.0.0.1:1/face.alice --port 0)
+add_test(NAME "app: serve --publish refuses a subject with a space"
+         COMMAND ${EXPECT_FAILURE} "--publish 'nats://127.0.0.1:1/face alice': subject 'face alice': a subject has no spaces"
+                 ${FACSIMILE_EXE} serve ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --publish "nats://127.0.0.1:1/face alice")
+add_test(NAME "app: serve --publish names the NATS server it cannot reach"
+         COMMAND ${EXPECT_FAILURE} "--publish: cannot connect to NATS at nats://127.0.0.1:1"
+                 ${FACSIMILE_EXE} serve ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --rate 25 --publish nats://127.0.0.1:1/face.alice)
 add_test(NAME "app: serve refuses a script line that is not FACS"
          COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} serve
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_script.txt --port 0)

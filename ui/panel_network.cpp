@@ -39,6 +39,7 @@ void NetworkPanel::drawSettings(SuiteState& state) {
     if (!fields_loaded_) {  // the session may have been set up from the command line
         std::snprintf(demo_source_, sizeof demo_source_, "%s", session_.demo_source.c_str());
         std::snprintf(host_, sizeof host_, "%s", s.host.c_str());
+        std::snprintf(subject_, sizeof subject_, "%s", s.subject.c_str());
         fields_loaded_ = true;
     }
     bool running = session_.active();
@@ -74,6 +75,17 @@ void NetworkPanel::drawSettings(SuiteState& state) {
         if (ImGui::InputText("IP Address", host_, sizeof host_)) s.host = host_;
         ImGui::SameLine();
         intField("Port", s.port, 1, 65535, "the server's TCP port", 8.0f);
+        // NATS (and any source that takes one): the stream's subject on that server's cluster.
+        if (const stream::KeyFrameSourceKind* kind = stream::findKeyFrameSource(s.scheme);
+            kind && kind->takes_subject) {
+            ImGui::SetNextItemWidth(ImGui::GetFontSize() * 16);
+            if (ImGui::InputTextWithHint("Subject", "face.alice", subject_, sizeof subject_))
+                s.subject = subject_;
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip(
+                    "The stream's NATS subject (serve --publish): tokens separated "
+                    "by '.', no wildcards");
+        }
     }
     intField("Buffer Size", s.buffer_size, 1, stream::PlayerSettings::kMaxBufferSize,
              "Receiver buffer, packets");

@@ -28,6 +28,7 @@ class NetworkPanel : public Panel {
     void drawStatistics(SuiteState& state);
     StreamSession& session_;
     char host_[128] = "127.0.0.1";
+    char subject_[256] = "";  ///< sources that take a subject (nats)
     char demo_source_[512] = "";
     bool fields_loaded_ = false;
     ImGuiTextFilter filter_;

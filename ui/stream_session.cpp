@@ -57,6 +57,8 @@ std::string_view figure4Label(stream::PlayerField field) {
             return "Stream mode";
         case stream::PlayerField::SilenceTimeout:
             return "Silence Timeout";
+        case stream::PlayerField::Subject:
+            return "Subject";
         case stream::PlayerField::Library:
             return "AU library";
         case stream::PlayerField::Continuation:
@@ -77,6 +79,8 @@ std::string_view serverFieldLabel(stream::ServerField field) {
             return "Demo pace (Player Speed)";
         case stream::ServerField::MaxClients:
             return "Demo server clients";
+        case stream::ServerField::Threads:
+            return "Demo server threads";
         case stream::ServerField::AckTimeout:
             return "Demo server acknowledgement timeout";
         case stream::ServerField::Mode:

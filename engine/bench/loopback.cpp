@@ -16,6 +16,8 @@
 #include "face/rig.hpp"
 #include "facs/channel_set.hpp"
 #include "facs/shipped_data.hpp"
+#include "stream/nats_publisher.hpp"
+#include "stream/nats_relay.hpp"
 #include "stream/protocol.hpp"
 #include "stream/server.hpp"
 
@@ -368,7 +370,42 @@ double FanOutReport::clientCorePercent() const {
     return wall_seconds > 0 ? 100.0 * client_cpu_seconds / wall_seconds : 0.0;
 }
 
-FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::size_t frames) {
+namespace {
+
+/// Completed, kept-up, worst and p99 lag over every client of `pools`, into `report`.
+void analyseLags(const std::vector<const FanPool*>& pools, const stream::StreamSource& source,
+                 FanOutReport& report) {
+    std::vector<double> lags;
+    lags.reserve(static_cast<std::size_t>(report.clients) * report.frames);
+    const double bound = report.frame_seconds + 1e-6;
+    for (const FanPool* pool : pools) {
+        for (const auto& client : pool->clients()) {
+            const bool complete = client->ended && client->arrivals.size() == report.frames;
+            // Arrival minus timestamp, from the client's own best-aligned packet: the server
+            // never sends early, so that packet marks the schedule the client should have kept.
+            std::vector<double> offsets;
+            for (std::size_t k = 0; k < client->arrivals.size() && k < source.frames.size(); ++k)
+                offsets.push_back(seconds(client->arrivals[k] - client->arrivals[0]) -
+                                  (source.frames[k].seconds - source.frames[0].seconds));
+            const double anchor =
+                offsets.empty() ? 0.0 : *std::min_element(offsets.begin(), offsets.end());
+            double worst = 0.0;
+            for (double offset : offsets) {
+                lags.push_back(offset - anchor);
+                worst = std::max(worst, offset - anchor);
+            }
+            report.worst_lag_ms = std::max(report.worst_lag_ms, worst * 1e3);
+            if (complete) ++report.completed;
+            if (complete && worst <= bound) ++report.kept_up;
+        }
+    }
+    report.p99_lag_ms = percentile(lags, 0.99) * 1e3;
+}
+
+}  // namespace
+
+FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::size_t frames,
+                           int server_threads) {
     if (!clip.timed || clip.frames.size() < 2)
         throw std::invalid_argument(clip.origin +
                                     ": fan-out needs a timed clip of two frames or more");
@@ -379,10 +416,12 @@ FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::s
 
     FanOutReport report;
     report.clients = clients;
+    report.server_threads = server_threads;
     report.frames = source.frames.size();
     report.frame_seconds = source.durationSeconds() / static_cast<double>(source.frames.size() - 1);
     stream::ServerSettings settings = loopbackSettings(1);
     settings.max_clients = std::max(settings.max_clients, clients);
+    settings.threads = server_threads;
     stream::Server server(source, settings);
     server.start();
     FanPool pool(clients, server.port(), report.frames);
@@ -396,29 +435,102 @@ FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::s
     report.client_cpu_seconds = pool.cpuSeconds();
     report.wall_seconds = seconds(pool.wall());
 
-    std::vector<double> lags;
-    lags.reserve(static_cast<std::size_t>(clients) * report.frames);
-    const double bound = report.frame_seconds + 1e-6;
-    for (const auto& client : pool.clients()) {
-        const bool complete = client->ended && client->arrivals.size() == report.frames;
-        // Arrival minus timestamp, from the client's own best-aligned packet: the server never
-        // sends early, so that packet marks the schedule the client should have kept.
-        std::vector<double> offsets;
-        for (std::size_t k = 0; k < client->arrivals.size(); ++k)
-            offsets.push_back(seconds(client->arrivals[k] - client->arrivals[0]) -
-                              (source.frames[k].seconds - source.frames[0].seconds));
-        const double anchor =
-            offsets.empty() ? 0.0 : *std::min_element(offsets.begin(), offsets.end());
-        double worst = 0.0;
-        for (double offset : offsets) {
-            lags.push_back(offset - anchor);
-            worst = std::max(worst, offset - anchor);
-        }
-        report.worst_lag_ms = std::max(report.worst_lag_ms, worst * 1e3);
-        if (complete) ++report.completed;
-        if (complete && worst <= bound) ++report.kept_up;
+    analyseLags({&pool}, source, report);
+    return report;
+}
+
+RelayFanOutReport measureRelayFanOut(const stream::StreamSource& clip,
+                                     const stream::NatsAddress& publish_to,
+                                     const std::vector<stream::NatsAddress>& relay_at,
+                                     int clients_per_relay, std::size_t frames,
+                                     int server_threads) {
+    if (!clip.timed || clip.frames.size() < 2)
+        throw std::invalid_argument(clip.origin +
+                                    ": fan-out needs a timed clip of two frames or more");
+    if (relay_at.empty() || clients_per_relay < 1)
+        throw std::invalid_argument("relay fan-out needs a relay and a client");
+    stream::StreamSource source = clip;
+    if (frames >= 2 && frames < source.frames.size()) source.frames.resize(frames);
+    const std::size_t clients = relay_at.size() * static_cast<std::size_t>(clients_per_relay);
+    raiseOpenFileLimit(2 * clients + 64 * relay_at.size());
+
+    RelayFanOutReport report;
+    report.relays = static_cast<int>(relay_at.size());
+    FanOutReport& fan = report.fan;
+    fan.clients = static_cast<int>(clients);
+    fan.server_threads = server_threads;
+    fan.frames = source.frames.size();
+    fan.frame_seconds = source.durationSeconds() / static_cast<double>(source.frames.size() - 1);
+
+    std::vector<std::shared_ptr<stream::NatsRelaySource>> relays;
+    std::vector<std::unique_ptr<stream::Server>> servers;
+    for (const stream::NatsAddress& address : relay_at) {
+        relays.push_back(
+            std::make_shared<stream::NatsRelaySource>(address, stream::NatsRelaySettings{}));
+        relays.back()->start();
+        stream::ServerSettings settings = loopbackSettings(1);
+        settings.max_clients = std::max(settings.max_clients, clients_per_relay);
+        settings.threads = server_threads;
+        servers.push_back(std::make_unique<stream::Server>(relays.back(), settings));
+        servers.back()->start();
     }
-    report.p99_lag_ms = percentile(lags, 0.99) * 1e3;
+    // Interest reaches the publisher's node a moment after each relay subscribes: probe until
+    // every relay hears it (each counts the probe as not the stream's).
+    {
+        stream::NatsConnection probe(publish_to, {});
+        const auto deadline = Steady::now() + kGrace;
+        while (true) {
+            probe.publish("probe");
+            probe.flush(std::chrono::milliseconds(2000));
+            bool all = true;
+            for (const auto& relay : relays) all = all && relay->counters().invalid > 0;
+            if (all) break;
+            if (Steady::now() > deadline)
+                throw std::runtime_error("the relays did not hear the publisher's node");
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    }
+    std::vector<std::unique_ptr<FanPool>> pools;
+    std::vector<std::thread> runners;
+    const auto limit = kGrace + std::chrono::duration_cast<Steady::duration>(
+                                    std::chrono::duration<double>(source.durationSeconds()));
+    for (const auto& server : servers) {
+        pools.push_back(std::make_unique<FanPool>(clients_per_relay, server->port(), fan.frames));
+        FanPool* pool = pools.back().get();
+        runners.emplace_back([pool, limit] { pool->run(limit); });
+    }
+    // Every client connected (and its cursor at the start) before the first frame.
+    const auto connect_deadline = Steady::now() + kGrace;
+    for (const auto& server : servers) {
+        while (true) {
+            const std::vector<stream::ClientStatus> statuses = server->clients();
+            const auto connected = std::count_if(statuses.begin(), statuses.end(),
+                                                 [](const auto& s) { return s.connected; });
+            if (connected >= clients_per_relay) break;
+            if (Steady::now() > connect_deadline)
+                throw std::runtime_error("the relay fan-out clients did not all connect");
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    }
+    stream::NatsPublisher publisher(std::make_shared<stream::RecordedSource>(source), publish_to,
+                                    stream::NatsPublisherSettings{});
+    publisher.start();
+    for (std::thread& runner : runners) runner.join();
+    publisher.stop();
+    for (std::size_t i = 0; i < servers.size(); ++i) {
+        fan.server_cpu_seconds += servers[i]->threadCpuSeconds();
+        servers[i]->stop();
+        report.missed += relays[i]->counters().missed;
+    }
+    std::vector<const FanPool*> views;
+    Steady::duration wall{};
+    for (const auto& pool : pools) {
+        views.push_back(pool.get());
+        fan.client_cpu_seconds += pool->cpuSeconds();
+        wall = std::max(wall, pool->wall());
+    }
+    fan.wall_seconds = seconds(wall);
+    analyseLags(views, source, fan);
     return report;
 }
 

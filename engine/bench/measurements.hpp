@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "face/face_model.hpp"
+#include "stream/nats_stream.hpp"
 #include "stream/player.hpp"
 #include "stream/source.hpp"
 
@@ -131,7 +132,8 @@ struct FanOutReport {
     std::size_t kept_up{0};          ///< completed, and never more than one frame late
     double worst_lag_ms{0.0};        ///< the latest any packet came against its timestamp
     double p99_lag_ms{0.0};          ///< over every packet of every client
-    double server_cpu_seconds{0.0};  ///< the server thread's CPU over the whole run
+    int server_threads{1};           ///< the server's I/O threads (ServerSettings::threads)
+    double server_cpu_seconds{0.0};  ///< the server threads' CPU over the whole run, together
     double client_cpu_seconds{0.0};  ///< the client pool's thread, to show it was not the limit
     /// Server CPU per client, as a share of one core while streaming.
     double serverCorePercentPerClient() const;
@@ -144,7 +146,43 @@ struct FanOutReport {
 /// client acknowledges every packet. A packet's lag is its arrival minus its timestamp, less the
 /// smallest such difference among the client's packets (the server never sends early, so the
 /// best-aligned packet marks the schedule the client should have kept). Raises the open-file limit
-/// as far as allowed. Throws when the clip is untimed or has fewer than two frames.
-FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::size_t frames);
+/// as far as allowed. `server_threads` is the server's ServerSettings::threads. Throws when the
+/// clip is untimed or has fewer than two frames.
+FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::size_t frames,
+                           int server_threads = 1);
+
+// ---- NATS (docs/scaling.md): these need a NATS server or cluster the caller started ----------
+
+struct NatsThroughputReport {
+    std::size_t messages{0};  ///< published
+    std::size_t received{0};  ///< by the subscriber
+    std::size_t bytes{0};     ///< of one message
+    double seconds{0.0};      ///< first publish to the last message received
+    double messagesPerSecond() const {
+        return seconds > 0 ? static_cast<double>(received) / seconds : 0.0;
+    }
+};
+
+/// Publishes `messages` stream messages (keys of `packet`, as serve --publish sends them) as fast
+/// as the client library takes them on `publish_to`, to one subscriber on `subscribe_to` (another
+/// node of the cluster, or the same). Throws when the subscriber's interest does not reach the
+/// publisher's node, or nothing arrives.
+NatsThroughputReport measureNatsThroughput(const stream::NatsAddress& publish_to,
+                                           const stream::NatsAddress& subscribe_to,
+                                           std::size_t messages, const std::string& packet);
+
+struct RelayFanOutReport {
+    FanOutReport fan;  ///< over every client of every relay; server CPU: the relays'
+    int relays{0};
+    std::uint64_t missed{0};  ///< messages the relays saw missing (sequence gaps)
+};
+
+/// `clip` published on `publish_to` at its own pace, relayed by one in-process relay (a
+/// NatsRelaySource served by a Server of `server_threads` threads) on each of `relay_at`, each
+/// with `clients_per_relay` raw clients as measureFanOut's, all connected before the first frame.
+RelayFanOutReport measureRelayFanOut(const stream::StreamSource& clip,
+                                     const stream::NatsAddress& publish_to,
+                                     const std::vector<stream::NatsAddress>& relay_at,
+                                     int clients_per_relay, std::size_t frames, int server_threads);
 
 }  // namespace facsimile::bench

@@ -371,6 +371,8 @@ std::string_view serverFieldName(ServerField field) {
             return "rate";
         case ServerField::MaxClients:
             return "max clients";
+        case ServerField::Threads:
+            return "threads";
         case ServerField::AckTimeout:
             return "acknowledgement timeout";
         case ServerField::Mode:

@@ -81,6 +81,7 @@ enum class ServerField {
     Window,
     Rate,
     MaxClients,
+    Threads,
     AckTimeout,
     Mode,
     Tolerance,

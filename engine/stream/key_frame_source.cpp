@@ -4,6 +4,8 @@
 #include <stdexcept>
 
 #include "facs/evaluate.hpp"
+#include "stream/nats_reader.hpp"
+#include "stream/nats_stream.hpp"
 #include "stream/tcp_reader.hpp"
 
 namespace facsimile::stream {
@@ -13,6 +15,8 @@ namespace facsimile::stream {
 namespace {
 constexpr std::array kSourceKinds{
     KeyFrameSourceKind{"tcp", "the paper's plain-text AU protocol over TCP", &makeTcpReader},
+    KeyFrameSourceKind{"nats", "a stream published on NATS (serve --publish), subscribed directly",
+                       &makeNatsReader, true},
 };
 }  // namespace
 
@@ -43,6 +47,14 @@ SourceAddress parseSourceAddress(std::string_view text, std::string_view default
         if (!findKeyFrameSource(address.scheme))
             throw std::invalid_argument("'" + std::string(text) + "': unknown source scheme '" +
                                         address.scheme + "' (known: " + knownSchemes() + ")");
+    }
+    if (findKeyFrameSource(address.scheme)->takes_subject) {
+        const NatsAddress nats = parseNatsAddress(text);
+        address.host = nats.servers.front().host;
+        address.port = nats.servers.front().port;
+        address.more_servers.assign(nats.servers.begin() + 1, nats.servers.end());
+        address.subject = nats.subject;
+        return address;
     }
     const HostPort host_port = parseHostPort(rest, default_host);
     address.host = host_port.host;

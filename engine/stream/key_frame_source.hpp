@@ -128,6 +128,9 @@ struct KeyFrameSourceKind {
     std::string_view scheme;       ///< "tcp"
     std::string_view description;  ///< for --help and messages
     KeyFrameSourceFactory make;
+    /// The address names a subject after the servers (SCHEME://HOST:PORT[,HOST:PORT...]/SUBJECT,
+    /// nats_stream.hpp) rather than one host and port.
+    bool takes_subject = false;
 };
 
 /// Every registered source; the first is the default for addresses without a scheme.
@@ -137,15 +140,19 @@ const KeyFrameSourceKind* findKeyFrameSource(std::string_view scheme);
 /// "tcp" (or "tcp, nats"): for messages.
 std::string knownSchemes();
 
-/// Where a player connects: SCHEME://[HOST:]PORT, or [HOST:]PORT for the default scheme.
+/// Where a player connects: SCHEME://[HOST:]PORT, or [HOST:]PORT for the default scheme; for a
+/// source that takes a subject, SCHEME://HOST:PORT[,HOST:PORT...]/SUBJECT.
 struct SourceAddress {
     std::string scheme;
     std::string host;
     int port{kDefaultPort};
+    std::string subject;                 ///< sources that take one
+    std::vector<HostPort> more_servers;  ///< the servers after the first, in order
 };
-/// Parses "tcp://10.0.0.2:9999", "10.0.0.2:9999" or "9999" (the default scheme, tcp). Throws
-/// std::invalid_argument naming the text and the problem: an unknown scheme (listing the known
-/// ones), or what parseHostPort refuses.
+/// Parses "tcp://10.0.0.2:9999", "10.0.0.2:9999" or "9999" (the default scheme, tcp), or
+/// "nats://a:4222,b:4222/face.alice". Throws std::invalid_argument naming the text and the
+/// problem: an unknown scheme (listing the known ones), what parseHostPort refuses, or for nats
+/// what parseNatsAddress refuses.
 SourceAddress parseSourceAddress(std::string_view text,
                                  std::string_view default_host = "127.0.0.1");
 

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "stream/interpolation.hpp"
+#include "stream/nats_stream.hpp"
 #include "stream/number_format.hpp"
 
 namespace facsimile::stream {
@@ -37,6 +38,8 @@ std::string_view playerFieldName(PlayerField field) {
             return "host";
         case PlayerField::Port:
             return "port";
+        case PlayerField::Subject:
+            return "subject";
         case PlayerField::BufferSize:
             return "buffer size";
         case PlayerField::PlayerBufferSize:
@@ -73,6 +76,10 @@ std::vector<SettingsProblem> validate(const PlayerSettings& settings) {
         problem(PlayerField::Scheme,
                 "'" + settings.scheme + "' is not a known source (known: " + knownSchemes() + ")");
     if (settings.host.empty()) problem(PlayerField::Host, "is empty");
+    if (const KeyFrameSourceKind* kind = findKeyFrameSource(settings.scheme);
+        kind && kind->takes_subject)
+        if (const std::string why = subjectProblem(settings.subject); !why.empty())
+            problem(PlayerField::Subject, "'" + settings.subject + "': " + why);
     if (settings.port < 1 || settings.port > 65535)
         problem(PlayerField::Port, outside(settings.port, 1, 65535));
     if (settings.buffer_size < 1 || settings.buffer_size > PlayerSettings::kMaxBufferSize)

@@ -26,6 +26,10 @@ struct PlayerSettings {
     std::string scheme = "tcp";
     std::string host = "127.0.0.1";
     int port = kDefaultPort;
+    /// Sources that take a subject (nats): the stream's subject, and the cluster members to try
+    /// after host:port, in order.
+    std::string subject;
+    std::vector<HostPort> more_servers;
     int buffer_size = 100;        ///< Receiver capacity in packets, 1..kMaxBufferSize
     int player_buffer_size = 30;  ///< Playout capacity in packets, 1..buffer_size
     int speed_ms = 250;           ///< Player Speed: ms per paper key-frame transition, 1..1000
@@ -57,6 +61,7 @@ enum class PlayerField {
     Scheme,
     Host,
     Port,
+    Subject,
     BufferSize,
     PlayerBufferSize,
     Speed,

@@ -73,6 +73,9 @@ std::vector<ServerProblem> validate(const ServerSettings& settings) {
                                        shortestNumber(ServerSettings::kMinRateHz) + ", " +
                                        shortestNumber(ServerSettings::kMaxRateHz) +
                                        "] packets per second");
+    if (settings.threads < 1 || settings.threads > ServerSettings::kMaxThreads)
+        problem(ServerField::Threads, std::to_string(settings.threads) + " is outside 1.." +
+                                          std::to_string(ServerSettings::kMaxThreads));
     if (settings.max_clients < 1 || settings.max_clients > ServerSettings::kMaxClients)
         problem(ServerField::MaxClients, std::to_string(settings.max_clients) + " is outside 1.." +
                                              std::to_string(ServerSettings::kMaxClients));
@@ -107,12 +110,37 @@ std::string_view clientStateName(ClientState state) {
 class Session;
 class Refusal;
 
+/// One I/O thread and the connections it serves. Its sessions are touched on its thread only.
+struct IoWorker {
+    // Declared first so that it is destroyed last: sockets and timers belong to it.
+    asio::io_context io;
+    /// Keeps run() going while the worker has no connection; released by stop().
+    std::optional<asio::executor_work_guard<asio::io_context::executor_type>> work{
+        asio::make_work_guard(io)};
+    std::thread thread;
+    std::set<std::shared_ptr<Session>> sessions;  ///< this worker's thread only
+    /// The thread's CPU clock (set by start()), and its total once the thread has ended.
+    std::atomic<std::optional<clockid_t>> cpu_clock;
+    std::atomic<double> final_cpu_seconds{-1.0};
+
+    double cpuSeconds() const {
+        const std::optional<clockid_t> clock = cpu_clock.load();
+        timespec spent{};
+        if (final_cpu_seconds.load() < 0.0 && clock && clock_gettime(*clock, &spent) == 0)
+            return static_cast<double>(spent.tv_sec) + static_cast<double>(spent.tv_nsec) * 1e-9;
+        return std::max(final_cpu_seconds.load(), 0.0);
+    }
+};
+
 /// The server's state on its thread; Server::Impl is this, under the name the header declares.
 class ServerCore {
   public:
     ServerCore(std::shared_ptr<FrameSource> source_in, ServerSettings settings_in,
                Server::LogSink sink_in)
-        : source(std::move(source_in)), settings(std::move(settings_in)), sink(std::move(sink_in)) {
+        : workers(makeWorkers(settings_in.threads)),
+          source(std::move(source_in)),
+          settings(std::move(settings_in)),
+          sink(std::move(sink_in)) {
         std::vector<ServerProblem> problems = validate(settings);
         // The extensions send timed frames: they need times, from the source or a rate.
         if (settings.encoding.mode != StreamMode::Full && !source->timed() && !settings.rate_hz)
@@ -124,7 +152,10 @@ class ServerCore {
         if (!problems.empty()) throw ServerError(std::move(problems));
         if (source->frameCount() == 0)
             throw ServerError("cannot serve: " + source->origin() + " has nothing to send");
-        source->setWake([this] { asio::post(io, [this] { pumpAll(); }); });
+        source->setWake([this] {
+            for (const std::unique_ptr<IoWorker>& worker : workers)
+                asio::post(worker->io, [this, w = worker.get()] { pumpAll(*w); });
+        });
     }
 
     void start();
@@ -134,26 +165,36 @@ class ServerCore {
         if (sink) sink(line);
     }
     void publish(const ClientStatus& status);
-    void forget(const std::shared_ptr<Session>& session) { sessions.erase(session); }
-    /// A live source may have new frames: every client takes what its pace allows.
-    void pumpAll();
+    /// On `worker`'s thread: the session has closed.
+    void forget(IoWorker& worker, const std::shared_ptr<Session>& session) {
+        if (worker.sessions.erase(session) > 0) open_sessions.fetch_sub(1);
+    }
+    /// A live source may have new frames: every client of `worker` takes what its pace allows.
+    void pumpAll(IoWorker& worker);
 
-    // Declared first so that it is destroyed last: sockets and timers below belong to it.
-    asio::io_context io;
-    tcp::acceptor acceptor{io};
-    asio::steady_timer accept_retry{io};
-    std::thread thread;
+    // Declared first so that they are destroyed last: sockets and timers belong to them. The
+    // acceptor and the refusals live on the first worker's thread.
+    std::vector<std::unique_ptr<IoWorker>> workers;
+    /// `threads` workers, kept within 1..kMaxThreads until validate() has refused a bad count.
+    static std::vector<std::unique_ptr<IoWorker>> makeWorkers(int threads) {
+        std::vector<std::unique_ptr<IoWorker>> made;
+        for (int i = 0; i < std::clamp(threads, 1, ServerSettings::kMaxThreads); ++i)
+            made.push_back(std::make_unique<IoWorker>());
+        return made;
+    }
+    asio::io_context& accept_io() { return workers.front()->io; }
+    tcp::acceptor acceptor{accept_io()};
+    asio::steady_timer accept_retry{accept_io()};
 
     const std::shared_ptr<FrameSource> source;
     const ServerSettings settings;
     Server::SendObserver send_observer;  ///< set before start()
-    /// The server thread's CPU clock (set by start()), and its total once the thread has ended.
-    std::atomic<std::optional<clockid_t>> cpu_clock;
-    std::atomic<double> final_cpu_seconds{-1.0};
 
-    std::set<std::shared_ptr<Session>> sessions;  ///< server thread only
-    std::set<std::shared_ptr<Refusal>> refusals;  ///< server thread only: refused, lingering
-    std::uint64_t next_id = 1;                    ///< server thread only
+    /// Connections served now, over every worker: the acceptor counts up, a worker down.
+    std::atomic<std::size_t> open_sessions{0};
+    std::set<std::shared_ptr<Refusal>> refusals;  ///< accepting thread only: refused, lingering
+    std::uint64_t next_id = 1;                    ///< accepting thread only
+    std::size_t next_worker = 0;                  ///< accepting thread only: round robin
 
     mutable std::mutex state_mutex;  ///< guards the members below
     std::map<std::uint64_t, ClientStatus> statuses;
@@ -176,12 +217,14 @@ class ServerCore {
 /// by its pending handlers until they have run.
 class Session : public std::enable_shared_from_this<Session> {
   public:
-    Session(ServerCore& server, tcp::socket socket, std::uint64_t id)
+    /// `socket` belongs to `worker`'s io_context; the session lives on that worker's thread.
+    Session(ServerCore& server, IoWorker& worker, tcp::socket socket, std::uint64_t id)
         : server_(server),
+          worker_(worker),
           socket_(std::move(socket)),
-          pace_timer_(server.io),
-          linger_timer_(server.io),
-          ack_timer_(server.io) {
+          pace_timer_(worker.io),
+          linger_timer_(worker.io),
+          ack_timer_(worker.io) {
         status_.id = id;
         asio::error_code ec;
         const tcp::endpoint remote = socket_.remote_endpoint(ec);
@@ -214,7 +257,7 @@ class Session : public std::enable_shared_from_this<Session> {
         ack_timer_.cancel();
         socket_.shutdown(tcp::socket::shutdown_both, ignored);
         socket_.close(ignored);
-        server_.forget(shared_from_this());
+        server_.forget(worker_, shared_from_this());
     }
 
   private:
@@ -614,6 +657,7 @@ class Session : public std::enable_shared_from_this<Session> {
     void publish() { server_.publish(status_); }
 
     ServerCore& server_;
+    IoWorker& worker_;
     tcp::socket socket_;
     asio::steady_timer pace_timer_;
     asio::steady_timer linger_timer_;
@@ -651,7 +695,10 @@ class Session : public std::enable_shared_from_this<Session> {
 class Refusal : public std::enable_shared_from_this<Refusal> {
   public:
     Refusal(ServerCore& server, tcp::socket socket, std::string line)
-        : server_(server), socket_(std::move(socket)), timer_(server.io), line_(std::move(line)) {}
+        : server_(server),
+          socket_(std::move(socket)),
+          timer_(server.accept_io()),
+          line_(std::move(line)) {}
 
     void begin() {
         asio::async_write(socket_, asio::buffer(line_),
@@ -703,8 +750,8 @@ class Server::Impl : public ServerCore {
     using ServerCore::ServerCore;
 };
 
-void ServerCore::pumpAll() {
-    const std::set<std::shared_ptr<Session>> open = sessions;
+void ServerCore::pumpAll(IoWorker& worker) {
+    const std::set<std::shared_ptr<Session>> open = worker.sessions;
     for (const std::shared_ptr<Session>& session : open) session->pump();
 }
 
@@ -729,7 +776,7 @@ void ServerCore::start() {
     }
     const std::string wanted = formatHostPort(settings.host, settings.port);
     asio::error_code ec;
-    tcp::resolver resolver(io);
+    tcp::resolver resolver(accept_io());
     const auto results =
         resolver.resolve(settings.host, std::to_string(settings.port),
                          tcp::resolver::passive | tcp::resolver::numeric_service, ec);
@@ -754,27 +801,32 @@ void ServerCore::start() {
     }
     log("listening on " + endpointText(local));
     accept();
-    thread = std::thread([this] {
-        // A handler that throws is a bug; keep serving the other clients rather than dying.
-        while (true) {
-            try {
-                io.run();
-                break;
-            } catch (const std::exception& error) {
-                log(std::string("internal error in the server thread: ") + error.what());
+    for (const std::unique_ptr<IoWorker>& worker : workers) {
+        IoWorker& w = *worker;
+        w.thread = std::thread([this, &w] {
+            // A handler that throws is a bug; keep serving the other clients rather than dying.
+            while (true) {
+                try {
+                    w.io.run();
+                    break;
+                } catch (const std::exception& error) {
+                    log(std::string("internal error in a server thread: ") + error.what());
+                }
             }
-        }
-        timespec spent{};
-        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &spent) == 0)
-            final_cpu_seconds.store(static_cast<double>(spent.tv_sec) +
-                                    static_cast<double>(spent.tv_nsec) * 1e-9);
-    });
-    clockid_t clock = 0;
-    if (pthread_getcpuclockid(thread.native_handle(), &clock) == 0) cpu_clock = clock;
+            timespec spent{};
+            if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &spent) == 0)
+                w.final_cpu_seconds.store(static_cast<double>(spent.tv_sec) +
+                                          static_cast<double>(spent.tv_nsec) * 1e-9);
+        });
+        clockid_t clock = 0;
+        if (pthread_getcpuclockid(w.thread.native_handle(), &clock) == 0) w.cpu_clock = clock;
+    }
 }
 
 void ServerCore::accept() {
-    acceptor.async_accept([this](asio::error_code ec, tcp::socket socket) {
+    // Each connection is accepted straight onto the io_context of the worker whose turn it is.
+    IoWorker& worker = *workers[next_worker];
+    acceptor.async_accept(worker.io, [this, &worker](asio::error_code ec, tcp::socket socket) {
         if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
         if (ec) {
             // Typically out of file descriptors: wait a little rather than spin.
@@ -785,14 +837,18 @@ void ServerCore::accept() {
             });
             return;
         }
-        if (sessions.size() >= static_cast<std::size_t>(settings.max_clients)) {
+        if (open_sessions.load() >= static_cast<std::size_t>(settings.max_clients)) {
             refuse(std::move(socket));
             accept();
             return;
         }
-        auto session = std::make_shared<Session>(*this, std::move(socket), next_id++);
-        sessions.insert(session);
-        session->begin();
+        next_worker = (next_worker + 1) % workers.size();
+        open_sessions.fetch_add(1);
+        auto session = std::make_shared<Session>(*this, worker, std::move(socket), next_id++);
+        asio::post(worker.io, [session, &worker] {
+            worker.sessions.insert(session);
+            session->begin();
+        });
         accept();
     });
 }
@@ -802,7 +858,7 @@ void ServerCore::refuse(tcp::socket socket) {
     const tcp::endpoint remote = socket.remote_endpoint(ec);
     const std::string limit = std::to_string(settings.max_clients);
     const std::string full =
-        std::to_string(sessions.size()) + " of " + limit + " clients connected";
+        std::to_string(open_sessions.load()) + " of " + limit + " clients connected";
     log((ec ? std::string("a client") : endpointText(remote)) + " refused: " + full +
         " (--max-clients " + limit + ")");
     if (refusals.size() >= kMaxLingeringRefusals) {
@@ -821,18 +877,26 @@ void ServerCore::stop() {
         if (!started || stopped) return;
         stopped = true;
     }
-    asio::post(io, [this] {
+    asio::post(accept_io(), [this] {
         asio::error_code ignored;
         acceptor.close(ignored);
         accept_retry.cancel();
-        const std::set<std::shared_ptr<Session>> open = sessions;
-        for (const std::shared_ptr<Session>& session : open)
-            session->close(ClientState::Disconnected, "disconnected: the server is stopping");
         const std::set<std::shared_ptr<Refusal>> refused = refusals;
         for (const std::shared_ptr<Refusal>& refusal : refused) refusal->close();
+        // Posted from the accepting thread after the acceptor closed, so they come after every
+        // connection it handed to a worker: each is closed.
+        for (const std::unique_ptr<IoWorker>& worker : workers) {
+            asio::post(worker->io, [w = worker.get()] {
+                const std::set<std::shared_ptr<Session>> open = w->sessions;
+                for (const std::shared_ptr<Session>& session : open)
+                    session->close(ClientState::Disconnected,
+                                   "disconnected: the server is stopping");
+            });
+            worker->work.reset();
+        }
     });
-    if (!thread.joinable()) return;  // start() failed: nothing ever ran
-    thread.join();
+    if (!workers.front()->thread.joinable()) return;  // start() failed: nothing ever ran
+    for (const std::unique_ptr<IoWorker>& worker : workers) worker->thread.join();
     log("server stopped");
 }
 
@@ -876,11 +940,9 @@ const FrameSource& Server::source() const {
 }
 
 double Server::threadCpuSeconds() const {
-    const std::optional<clockid_t> clock = impl_->cpu_clock.load();
-    timespec spent{};
-    if (impl_->final_cpu_seconds.load() < 0.0 && clock && clock_gettime(*clock, &spent) == 0)
-        return static_cast<double>(spent.tv_sec) + static_cast<double>(spent.tv_nsec) * 1e-9;
-    return std::max(impl_->final_cpu_seconds.load(), 0.0);
+    double total = 0.0;
+    for (const std::unique_ptr<IoWorker>& worker : impl_->workers) total += worker->cpuSeconds();
+    return total;
 }
 
 void Server::setSendObserver(SendObserver observer) {

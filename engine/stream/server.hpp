@@ -10,10 +10,13 @@
 // CSV) follow their timestamps and `rate_hz` sets a fixed pace instead; a client held back by flow
 // control picks up at its own pace again rather than bursting to catch up.
 //
-// Threading: start() binds on the calling thread, then one server thread runs every connection
-// with asynchronous I/O, so a slow or dead client never blocks the others. All public functions
-// are thread-safe. The log sink is called from start()'s caller (the "listening on" line) and then
-// from the server thread, one call at a time; it must not call back into the Server.
+// Threading: start() binds on the calling thread, then `threads` server threads (I/O workers) run
+// the connections with asynchronous I/O, so a slow or dead client never blocks the others. The
+// first worker also accepts, handing each new connection to the next worker in turn; a connection
+// stays on its worker. With more than one thread, the source's open() and cursors are used from
+// several workers (each cursor by one). All public functions are thread-safe. The log sink is
+// called from start()'s caller (the "listening on" line) and then from the server threads, one
+// call at a time (it is locked); it must not call back into the Server.
 
 #include <chrono>
 #include <cstddef>
@@ -56,6 +59,9 @@ struct ServerSettings {
     /// Needs a timed source or `rate_hz`.
     EncoderSettings encoding;
 
+    /// I/O threads; clients are spread over them in turn as they connect, each served wholly by
+    /// one (its own flow control, pacing and timers). 1 is the single server thread.
+    int threads = 1;
     /// Connections served at once; one more is told "server full: ..." in a line and closed.
     int max_clients = 64;
     /// A client that leaves a packet unacknowledged this long while not paused is taken for dead
@@ -67,6 +73,7 @@ struct ServerSettings {
     static constexpr double kMinRateHz = 0.001;
     static constexpr double kMaxRateHz = 10000.0;
     static constexpr int kMaxClients = 10000;
+    static constexpr int kMaxThreads = 256;
     static constexpr double kMaxAckTimeoutSeconds = 86400.0;
     /// Bad input logged per client; later errors are only counted (ClientStatus::errors), so a
     /// flood of garbage cannot flood the log.
@@ -125,10 +132,11 @@ class Server {
     /// Every client connected so far (finished ones too, the most recent 256), by id.
     std::vector<ClientStatus> clients() const;
 
-    /// CPU time the server thread has used so far, in seconds (0 before start()).
+    /// CPU time the server threads have used so far, together, in seconds (0 before start()).
     double threadCpuSeconds() const;
 
-    /// Measurement hook: called on the server thread as each data packet is handed to a client's
+    /// Measurement hook: called on the client's server thread (with several threads, at the same
+    /// time for clients on different threads) as each data packet is handed to a client's
     /// socket, with the client's id, the packet's number on that connection (1, 2, ...) and the
     /// steady-clock time. Set it before start(); it must be quick and must not call back into the
     /// Server.

@@ -620,10 +620,11 @@ TEST_CASE("player settings are validated field by field") {
           "player buffer size 101 is larger than buffer size 100");
 
     stream::PlayerSettings unknown;
-    unknown.scheme = "nats";
+    unknown.scheme = "mqtt";
     REQUIRE(stream::validate(unknown).size() == 1);
     CHECK(stream::validate(unknown)[0].field == PlayerField::Scheme);
-    CHECK(stream::validate(unknown)[0].message == "'nats' is not a known source (known: tcp)");
+    CHECK(stream::validate(unknown)[0].message ==
+          "'mqtt' is not a known source (known: tcp, nats)");
 
     ManualClock clock;
     stream::PlayerSettings with_rules;  // rules on, but none given

@@ -1,5 +1,6 @@
 // The Network panel and the suite's stream session in a headless ImGui context, over loopback:
-// the stream mode offered from the panel, and RECONNECT after the server is restarted.
+// the stream mode offered from the panel, RECONNECT after the server is restarted, and a stream
+// on NATS (a nats-server the test starts) played from the panel's nats source.
 
 #include <doctest/doctest.h>
 
@@ -9,8 +10,11 @@
 #include <string>
 #include <thread>
 
+#include "../stream/nats_cluster.hpp"
 #include "face/face_model.hpp"
 #include "shipped_face.hpp"
+#include "skip.hpp"
+#include "stream/nats_publisher.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 #include "ui/imgui_harness.hpp"
@@ -239,5 +243,56 @@ TEST_CASE("STOP, START and RECONNECT retire the player without waiting for its t
     REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
         return s.connection == ConnectionState::Streaming;
     }));
+    session.stop();
+}
+
+TEST_CASE("a stream on NATS plays from the Network panel: the nats source and its subject") {
+    std::string why;
+    const std::optional<std::string> program = nats_fixture::natsServerProgram(why);
+    if (!program) {
+        facsimile::test::skip(why);
+        return;
+    }
+    nats_fixture::Cluster cluster(*program, 1);
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    ui::StreamSession session;
+    session.use_demo_server = false;
+    session.settings.scheme = "nats";  // as the Source combo sets it
+    session.settings.host = "127.0.0.1";
+    session.settings.port = cluster.clientPort(0);
+    session.settings.speed_ms = 1;
+    ui::NetworkPanel panel(session);
+    test::ImGuiHarness harness(ImVec2(1100, 700));
+    auto draw = [&] { panel.draw(state); };
+
+    // The subject is typed into the field the nats source shows.
+    const auto subject = harness.locate("Subject", draw);
+    REQUIRE(subject);
+    harness.click(*subject, draw);
+    ImGui::GetIO().AddInputCharactersUTF8("face.panel");
+    harness.frame(draw);
+    harness.frame(draw);
+    CHECK(session.settings.subject == "face.panel");
+    const auto start = harness.locate("START", draw);
+    REQUIRE(start);
+    harness.click(*start, draw);
+    REQUIRE(session.active());
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Streaming;
+    }));
+
+    stream::NatsPublisherSettings publishing;
+    publishing.rate_hz = 100.0;
+    stream::NatsPublisher publisher(
+        std::make_shared<stream::RecordedSource>(
+            stream::parseScript("12\n26\n1+2\n5\n", "test script", nullptr)),
+        stream::parseNatsAddress("nats://" + cluster.server(0) + "/face.panel"), publishing);
+    publisher.start();
+    REQUIRE(updateUntil(session, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Ended && s.finished;
+    }));
+    CHECK(session.snapshot().counters.packets_received == 4);
+    CHECK(session.snapshot().counters.packets_played == 4);
+    CHECK(session.snapshot().stream_mode == "nats");
     session.stop();
 }

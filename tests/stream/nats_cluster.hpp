@@ -1,0 +1,207 @@
+#pragma once
+// A NATS cluster of its own for a test: `nodes` nats-server processes on loopback, each with a
+// client port and a route port probed free at run time, routes to every other node, started and
+// stopped (or killed) by the test. Ready means a message published on the first node reaches a
+// subscriber on each other node: the routes are up, not just the processes.
+//
+// Where nats-server is not installed or cannot run at all, natsServerProgram() says why and the
+// test skips itself (facsimile::test::skip); every other failure fails the test.
+
+#include <doctest/doctest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <asio.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "stream/nats_connection.hpp"
+
+namespace nats_fixture {
+
+using namespace std::chrono_literals;
+
+/// The nats-server executable on PATH (or in the sbin folders Debian puts it in), or nullopt
+/// with the reason in `why`.
+inline std::optional<std::string> natsServerProgram(std::string& why) {
+    std::vector<std::string> folders;
+    if (const char* path = std::getenv("PATH")) {
+        std::string text = path;
+        for (std::size_t start = 0; start <= text.size();) {
+            const std::size_t colon = std::min(text.find(':', start), text.size());
+            folders.push_back(text.substr(start, colon - start));
+            start = colon + 1;
+        }
+    }
+    for (const char* extra : {"/usr/sbin", "/usr/local/sbin", "/usr/local/bin", "/usr/bin"})
+        folders.emplace_back(extra);
+    for (const std::string& folder : folders) {
+        const std::filesystem::path candidate = std::filesystem::path(folder) / "nats-server";
+        if (!folder.empty() && ::access(candidate.c_str(), X_OK) == 0) {
+            // It must run here at all: --version exits at once.
+            const std::string probe = "'" + candidate.string() + "' --version >/dev/null 2>&1";
+            if (std::system(probe.c_str()) != 0) {
+                why = candidate.string() + " is installed but cannot run here";
+                return std::nullopt;
+            }
+            return candidate.string();
+        }
+    }
+    why = "nats-server is not installed (third_party/install_deps.sh installs it)";
+    return std::nullopt;
+}
+
+/// `count` different loopback TCP ports, free now (all bound at once, then released).
+inline std::vector<int> freePorts(std::size_t count) {
+    asio::io_context io;
+    std::vector<std::unique_ptr<asio::ip::tcp::acceptor>> held;
+    std::vector<int> ports;
+    for (std::size_t i = 0; i < count; ++i) {
+        held.push_back(std::make_unique<asio::ip::tcp::acceptor>(
+            io, asio::ip::tcp::endpoint{asio::ip::make_address("127.0.0.1"), 0}));
+        ports.push_back(held.back()->local_endpoint().port());
+    }
+    return ports;
+}
+
+/// True when something accepts TCP connections on the loopback port.
+inline bool listening(int port) {
+    asio::io_context io;
+    asio::ip::tcp::socket socket(io);
+    asio::error_code ec;
+    socket.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)}, ec);
+    return !ec;
+}
+
+class Cluster {
+  public:
+    struct Node {
+        int client_port{0};
+        int route_port{0};
+        pid_t pid{-1};
+    };
+
+    /// Starts `nodes` nodes and waits (bounded) until the cluster routes messages.
+    Cluster(const std::string& program, int nodes) : program_(program) {
+        const std::vector<int> ports = freePorts(2 * static_cast<std::size_t>(nodes));
+        for (std::size_t i = 0; i < static_cast<std::size_t>(nodes); ++i)
+            nodes_.push_back({ports[2 * i], ports[2 * i + 1], -1});
+        for (int i = 0; i < nodes; ++i) launch(i);
+        for (int i = 0; i < nodes; ++i)
+            REQUIRE_MESSAGE(waitListening(i), "nats-server node " << i + 1 << " did not start");
+        REQUIRE_MESSAGE(waitRouted(), "the nats-server cluster did not route messages in time");
+    }
+
+    ~Cluster() {
+        for (std::size_t i = 0; i < nodes_.size(); ++i) stop(static_cast<int>(i), SIGTERM);
+    }
+    Cluster(const Cluster&) = delete;
+    Cluster& operator=(const Cluster&) = delete;
+
+    int clientPort(int node) const { return nodes_[static_cast<std::size_t>(node)].client_port; }
+    /// "127.0.0.1:PORT" of a node.
+    std::string server(int node) const { return "127.0.0.1:" + std::to_string(clientPort(node)); }
+
+    /// Ends a node: SIGKILL for a crash, SIGTERM for a shutdown; waits for the process.
+    void stop(int node, int signal_number) {
+        Node& n = nodes_[static_cast<std::size_t>(node)];
+        if (n.pid <= 0) return;
+        ::kill(n.pid, signal_number);
+        int status = 0;
+        ::waitpid(n.pid, &status, 0);
+        n.pid = -1;
+    }
+
+  private:
+    void launch(int index) {
+        Node& node = nodes_[static_cast<std::size_t>(index)];
+        std::string routes;
+        for (std::size_t j = 0; j < nodes_.size(); ++j)
+            if (static_cast<int>(j) != index)
+                routes += (routes.empty() ? "" : ",") + std::string("nats://127.0.0.1:") +
+                          std::to_string(nodes_[j].route_port);
+        std::vector<std::string> args{program_,
+                                      "-a",
+                                      "127.0.0.1",
+                                      "-p",
+                                      std::to_string(node.client_port),
+                                      "-n",
+                                      "facsimile-test-" + std::to_string(index + 1)};
+        if (nodes_.size() > 1)
+            for (const std::string& arg :
+                 {std::string("--cluster_name"), std::string("facsimile-test"),
+                  std::string("--cluster"), "nats://127.0.0.1:" + std::to_string(node.route_port),
+                  std::string("--routes"), routes})
+                args.push_back(arg);
+        const pid_t pid = ::fork();
+        REQUIRE_MESSAGE(pid >= 0, "cannot fork for nats-server");
+        if (pid == 0) {
+            // Quiet: its log would drown the test output.
+            const int null = ::open("/dev/null", O_WRONLY);
+            if (null >= 0) {
+                ::dup2(null, STDOUT_FILENO);
+                ::dup2(null, STDERR_FILENO);
+            }
+            std::vector<char*> argv;
+            for (std::string& arg : args) argv.push_back(arg.data());
+            argv.push_back(nullptr);
+            ::execv(program_.c_str(), argv.data());
+            ::_exit(127);
+        }
+        node.pid = pid;
+    }
+
+    bool waitListening(int index) {
+        const auto deadline = std::chrono::steady_clock::now() + 20s;
+        while (!listening(clientPort(index))) {
+            int status = 0;
+            if (::waitpid(nodes_[static_cast<std::size_t>(index)].pid, &status, WNOHANG) != 0)
+                return false;  // it exited: a port taken meanwhile, or a bad flag
+            if (std::chrono::steady_clock::now() > deadline) return false;
+            std::this_thread::sleep_for(5ms);
+        }
+        return true;
+    }
+
+    /// A probe published on node 1 until every other node's subscriber has one.
+    bool waitRouted() {
+        using namespace facsimile::stream;
+        std::vector<std::unique_ptr<NatsConnection>> subscribers;
+        std::vector<std::unique_ptr<std::atomic<int>>> received;
+        for (std::size_t i = 1; i < nodes_.size(); ++i) {
+            NatsAddress address =
+                parseNatsAddress("nats://" + server(static_cast<int>(i)) + "/facsimile.test.ready");
+            subscribers.push_back(
+                std::make_unique<NatsConnection>(address, NatsConnectionSettings{}));
+            received.push_back(std::make_unique<std::atomic<int>>(0));
+            std::atomic<int>* count = received.back().get();
+            subscribers.back()->subscribe([count](std::string_view) { count->fetch_add(1); });
+        }
+        NatsConnection publisher(parseNatsAddress("nats://" + server(0) + "/facsimile.test.ready"),
+                                 NatsConnectionSettings{});
+        const auto deadline = std::chrono::steady_clock::now() + 20s;
+        while (std::chrono::steady_clock::now() < deadline) {
+            publisher.publish("ready?");
+            publisher.flush(2000ms);
+            bool all = true;
+            for (const auto& count : received) all = all && count->load() > 0;
+            if (all) return true;
+            std::this_thread::sleep_for(10ms);
+        }
+        return false;
+    }
+
+    std::string program_;
+    std::vector<Node> nodes_;
+};
+
+}  // namespace nats_fixture
