@@ -1,8 +1,6 @@
 // `facsimile serve`: streams a script or an OpenFace CSV to remote players over TCP until
 // interrupted (Ctrl-C or SIGTERM). The first line on standard output is "listening on HOST:PORT".
 
-#include <signal.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -11,13 +9,13 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include "arguments.hpp"
 #include "commands.hpp"
 #include "face/data_paths.hpp"
 #include "facs/expressions.hpp"
 #include "facs/notation.hpp"
+#include "serving.hpp"
 #include "stream/nats_publisher.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
@@ -25,20 +23,12 @@
 namespace facsimile::app {
 namespace {
 
-/// The default of --threads: one I/O thread per core.
-int coreCount() {
-    return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 struct ServeArguments {
-    ServeArguments() { settings.threads = coreCount(); }
     std::string source;
     std::string expressions;
-    stream::ServerSettings settings;
+    ServerOptions server;
     double rate_hz = 0.0;
     bool rate_given = false;
-    std::string mode = "full";
-    double step = 0.02;
     std::string publish;  ///< nats://HOST:PORT/SUBJECT, or empty
     double key_interval = 1.0;
 };
@@ -69,9 +59,8 @@ std::string pacing(const stream::StreamSource& source, const stream::ServerSetti
 }
 
 void runServe(ServeArguments& args) {
-    if (args.rate_given) args.settings.rate_hz = args.rate_hz;
-    args.settings.encoding.mode = parseStreamModeArgument(args.mode);
-    args.settings.encoding.step_hundredths = parseStepHundredths(args.step);
+    if (args.rate_given) args.server.settings.rate_hz = args.rate_hz;
+    applyServerOptions(args.server);
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;
     try {
@@ -79,7 +68,7 @@ void runServe(ServeArguments& args) {
     } catch (const stream::SourceError& error) {
         throw CommandError(error.what());
     }
-    const std::string summary = source.describe() + "; " + pacing(source, args.settings);
+    const std::string summary = source.describe() + "; " + pacing(source, args.server.settings);
     std::optional<stream::NatsAddress> publish_to;
     if (!args.publish.empty()) {
         try {
@@ -91,13 +80,7 @@ void runServe(ServeArguments& args) {
     // The server and the publisher read the same recording, each through its own cursors.
     auto shared = std::make_shared<stream::RecordedSource>(std::move(source));
 
-    // Block the signals before the server thread exists so that it inherits the mask and only
-    // sigwait() below sees them.
-    sigset_t signals;
-    sigemptyset(&signals);
-    sigaddset(&signals, SIGINT);
-    sigaddset(&signals, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    StopSignals signals;
 
     auto print = [](const std::string& line) {
         std::printf("%s\n", line.c_str());
@@ -107,9 +90,9 @@ void runServe(ServeArguments& args) {
         std::unique_ptr<stream::NatsPublisher> publisher;
         if (publish_to) {
             stream::NatsPublisherSettings publishing;
-            publishing.encoding = args.settings.encoding;
-            publishing.rate_hz = args.settings.rate_hz;
-            publishing.loop = args.settings.loop;
+            publishing.encoding = args.server.settings.encoding;
+            publishing.rate_hz = args.server.settings.rate_hz;
+            publishing.loop = args.server.settings.loop;
             publishing.key_interval_seconds = args.key_interval;
             try {
                 publisher =
@@ -121,24 +104,14 @@ void runServe(ServeArguments& args) {
                 throw CommandError(std::string("--publish: ") + error.what());
             }
         }
-        stream::Server server(shared, args.settings, print);
+        stream::Server server(shared, args.server.settings, print);
         server.start();
         print("serving " + summary);
-        int received = 0;
-        sigwait(&signals, &received);
-        print(std::string("interrupted (") + (received == SIGINT ? "SIGINT" : "SIGTERM") +
-              "): stopping");
+        print("interrupted (" + signals.wait() + "): stopping");
         server.stop();
     } catch (const stream::ServerError& error) {
-        pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
-        if (!error.problems().empty())
-            throw CommandError("cannot serve: " + describeServerProblems(error.problems()));
-        throw CommandError(error.what());
-    } catch (const CommandError&) {
-        pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
-        throw;
+        throwServerError(error, "serve");
     }
-    pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
 }
 
 }  // namespace
@@ -154,33 +127,13 @@ void addServeCommand(CLI::App& app) {
                      "script (one expression a line: notation or a name; '#' comments) or "
                      "OpenFace 2.x CSV (recognised by its header)")
         ->required();
-    command->add_option("--host", args->settings.host, "address to listen on")
-        ->capture_default_str();
-    command->add_option("--port", args->settings.port, "TCP port; 0 takes a free one")
-        ->capture_default_str();
-    command->add_flag("--loop", args->settings.loop,
+    addServerOptions(*command, args->server, "clients");
+    command->add_flag("--loop", args->server.settings.loop,
                       "start the source again at its end instead of ending the transmission");
     auto* rate =
         command->add_option("--rate", args->rate_hz,
                             "packets per second (default: CSV timestamps; scripts as fast as flow "
                             "control allows)");
-    command
-        ->add_option("--window", args->settings.window,
-                     "packets a client may have unacknowledged (1 = stop and wait)")
-        ->capture_default_str();
-    command
-        ->add_option("--max-clients", args->settings.max_clients,
-                     "clients served at once; one more is told \"server full\" and closed")
-        ->capture_default_str();
-    command
-        ->add_option("--threads", args->settings.threads,
-                     "I/O threads the players are spread over (default: one per core)")
-        ->capture_default_str();
-    command
-        ->add_option("--ack-timeout", args->settings.ack_timeout_seconds,
-                     "close a client that leaves a packet unacknowledged this many seconds while "
-                     "not paused (0 never)")
-        ->capture_default_str();
     command->add_option("--publish", args->publish,
                         "also publish the stream, in --mode, to NATS: "
                         "nats://HOST:PORT[,HOST:PORT...]/SUBJECT (docs/scaling.md)");
@@ -191,23 +144,6 @@ void addServeCommand(CLI::App& app) {
         ->capture_default_str();
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
-    command
-        ->add_option("--mode", args->mode,
-                     "full (the paper's packets), or the extension changes or keyframes for "
-                     "players that offer it (docs/protocol.md); others still get full")
-        ->capture_default_str();
-    command
-        ->add_option("--tolerance", args->settings.encoding.tolerance,
-                     "keyframes: largest miss allowed between key frames, AU intensity 0..1")
-        ->capture_default_str();
-    command
-        ->add_option("--step", args->step,
-                     "changes, keyframes: quantisation step of intensities, whole hundredths")
-        ->capture_default_str();
-    command
-        ->add_option("--max-interval", args->settings.encoding.max_interval,
-                     "keyframes: seconds between key frames at most")
-        ->capture_default_str();
     command->callback([args, rate] {
         args->rate_given = rate->count() > 0;
         runServe(*args);

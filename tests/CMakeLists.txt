@@ -144,6 +144,13 @@ add_test(NAME "app: serve and play the six basic expressions end to end"
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --speed 20)
 set_tests_properties("app: serve and play the six basic expressions end to end" PROPERTIES
                      PASS_REGULAR_EXPRESSION "\"packets_played\": 7")
+# The NATS path with the real commands: serve --publish, relay, play (docs/scaling.md).
+add_test(NAME "app: serve --publish, relay and play the six basic expressions through NATS"
+         COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/publish_relay_play.sh ${FACSIMILE_EXE}
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt)
+set_tests_properties("app: serve --publish, relay and play the six basic expressions through NATS"
+                     PROPERTIES PASS_REGULAR_EXPRESSION "\"packets_played\": 7" SKIP_RETURN_CODE 77
+                     TIMEOUT 90)
 if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   add_test(NAME "app: serve and play the real OpenFace clip end to end"
            COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}

@@ -1,5 +1,6 @@
 #include "stream/key_frame_source.hpp"
 
+#include <algorithm>
 #include <array>
 #include <stdexcept>
 
@@ -91,6 +92,41 @@ std::size_t KeyFrameHandoff::clear() {
     const std::size_t dropped = frames_.size();
     frames_.clear();
     return dropped;
+}
+
+// ---- shared by the sources -------------------------------------------------------------------
+
+std::vector<std::uint64_t> moveIntoHandoff(std::deque<KeyFrame>& receiver, KeyFrameHandoff& handoff,
+                                           std::size_t most) {
+    std::vector<std::uint64_t> entered;
+    const std::size_t count = std::min(receiver.size(), most);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint64_t number = receiver.front().packet_number;
+        if (!handoff.push(receiver.front())) break;
+        entered.push_back(number);
+        receiver.pop_front();
+    }
+    return entered;
+}
+
+void recordFailure(SessionJournal::State& s, const std::string& why) {
+    if (s.connection == ConnectionState::Connecting || s.connection == ConnectionState::Streaming) {
+        s.connection = ConnectionState::Failed;
+        s.last_error = why;
+    }
+    ++s.counters.errors;
+    s.log(LogDirection::Local, LogKind::Error, why);
+}
+
+void recordUserStop(SessionJournal::State& s, std::size_t discarded, std::size_t playout_fill) {
+    if (s.connection == ConnectionState::Connecting || s.connection == ConnectionState::Streaming)
+        s.connection = ConnectionState::Stopped;
+    s.counters.packets_discarded += discarded;
+    s.receiver_fill = 0;
+    s.paused_by_flow_control = false;
+    s.current_frame_state = 0;
+    s.log(LogDirection::Local, LogKind::Info, "stopped by the user");
+    s.recordFill(playout_fill);
 }
 
 // ---- evaluation --------------------------------------------------------------------------------

@@ -123,6 +123,18 @@ class KeyFrameSource {
 
 using KeyFrameSourceFactory = std::unique_ptr<KeyFrameSource> (*)(const KeyFrameSourceContext&);
 
+// ---- what every source does the same way, on its own thread ------------------------------------
+
+/// Moves up to `most` key frames from the front of `receiver` into `handoff` (while it takes
+/// them); returns their packet numbers, for the playout observer.
+std::vector<std::uint64_t> moveIntoHandoff(std::deque<KeyFrame>& receiver, KeyFrameHandoff& handoff,
+                                           std::size_t most);
+/// The session failed (unless it had already ended): Failed with `why`, counted and logged.
+void recordFailure(SessionJournal::State& state, const std::string& why);
+/// The user's stop: Stopped (unless already over), `discarded` key frames counted, the Receiver
+/// empty, flow control off, logged; `playout_fill` for the fill history.
+void recordUserStop(SessionJournal::State& state, std::size_t discarded, std::size_t playout_fill);
+
 /// One kind of source in the registry.
 struct KeyFrameSourceKind {
     std::string_view scheme;       ///< "tcp"

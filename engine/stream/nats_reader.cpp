@@ -236,19 +236,13 @@ class NatsReader final : public KeyFrameSource {
 
     void refill() {
         if (!handoff_.empty() || receiver_.empty()) return;
-        std::vector<std::uint64_t> entered;
-        const std::size_t count =
-            std::min(receiver_.size(), static_cast<std::size_t>(settings_.player_buffer_size));
-        for (std::size_t i = 0; i < count; ++i) {
-            const std::uint64_t number = receiver_.front().packet_number;
-            if (!handoff_.push(receiver_.front())) break;
-            if (playout_observer_) entered.push_back(number);
-            receiver_.pop_front();
-        }
+        const std::vector<std::uint64_t> entered = moveIntoHandoff(
+            receiver_, handoff_, static_cast<std::size_t>(settings_.player_buffer_size));
         journal_.change([&](SessionJournal::State& s) {
             s.receiver_fill = receiver_.size();
             s.recordFill(handoff_.size());
         });
+        if (!playout_observer_) return;
         const SteadyTime now = std::chrono::steady_clock::now();
         for (std::uint64_t number : entered) playout_observer_(number, now);
     }
@@ -273,30 +267,14 @@ class NatsReader final : public KeyFrameSource {
 
     void fail(const std::string& why) {
         state_ = ConnectionState::Failed;
-        journal_.change([&](SessionJournal::State& s) {
-            if (s.connection == ConnectionState::Connecting ||
-                s.connection == ConnectionState::Streaming) {
-                s.connection = ConnectionState::Failed;
-                s.last_error = why;
-            }
-            ++s.counters.errors;
-            s.log(LogDirection::Local, LogKind::Error, why);
-        });
+        journal_.change([&](SessionJournal::State& s) { recordFailure(s, why); });
     }
 
     void userStop() {
         const std::size_t discarded = receiver_.size() + handoff_.clear();
         receiver_.clear();
-        journal_.change([&](SessionJournal::State& s) {
-            if (s.connection == ConnectionState::Connecting ||
-                s.connection == ConnectionState::Streaming)
-                s.connection = ConnectionState::Stopped;
-            s.counters.packets_discarded += discarded;
-            s.receiver_fill = 0;
-            s.current_frame_state = 0;
-            s.log(LogDirection::Local, LogKind::Info, "stopped by the user");
-            s.recordFill(handoff_.size());
-        });
+        journal_.change(
+            [&](SessionJournal::State& s) { recordUserStop(s, discarded, handoff_.size()); });
     }
 
     // ---- configuration (fixed before start) ----------------------------------------------------

@@ -389,15 +389,8 @@ class TcpReader final : public KeyFrameSource {
     void refill() {
         if (stopping()) return;
         if (!handoff_.empty() || receiver_.empty()) return;
-        std::vector<std::uint64_t> entered;  // packet numbers, for the playout observer
-        const std::size_t count =
-            std::min(receiver_.size(), static_cast<std::size_t>(settings_.player_buffer_size));
-        for (std::size_t i = 0; i < count; ++i) {
-            const std::uint64_t number = receiver_.front().packet_number;
-            if (!handoff_.push(receiver_.front())) break;
-            if (playout_observer_) entered.push_back(number);
-            receiver_.pop_front();
-        }
+        const std::vector<std::uint64_t> entered = moveIntoHandoff(
+            receiver_, handoff_, static_cast<std::size_t>(settings_.player_buffer_size));
         const bool resume = paused_ && receiver_.size() <= settings_.resumeFill() &&
                             phase_ == ReaderPhase::Streaming;
         if (resume) paused_ = false;
@@ -410,7 +403,7 @@ class TcpReader final : public KeyFrameSource {
             }
             s.recordFill(handoff_.size());
         });
-        if (!entered.empty()) {
+        if (playout_observer_ && !entered.empty()) {
             const SteadyTime now = std::chrono::steady_clock::now();
             for (std::uint64_t number : entered) playout_observer_(number, now);
         }
@@ -507,15 +500,7 @@ class TcpReader final : public KeyFrameSource {
     void fail(const std::string& why) {
         // Events already read stay pending: refill() still plays them.
         closeSocket();
-        journal_.change([&](SessionJournal::State& s) {
-            if (s.connection == ConnectionState::Connecting ||
-                s.connection == ConnectionState::Streaming) {
-                s.connection = ConnectionState::Failed;
-                s.last_error = why;
-            }
-            ++s.counters.errors;
-            s.log(LogDirection::Local, LogKind::Error, why);
-        });
+        journal_.change([&](SessionJournal::State& s) { recordFailure(s, why); });
     }
 
     /// The user's stop, and the destructor's: on the reader thread.
@@ -528,17 +513,8 @@ class TcpReader final : public KeyFrameSource {
         const std::size_t discarded = receiver_.size() + handoff_.clear();
         receiver_.clear();
         paused_ = false;
-        journal_.change([&](SessionJournal::State& s) {
-            if (s.connection == ConnectionState::Connecting ||
-                s.connection == ConnectionState::Streaming)
-                s.connection = ConnectionState::Stopped;
-            s.counters.packets_discarded += discarded;
-            s.receiver_fill = 0;
-            s.paused_by_flow_control = false;
-            s.current_frame_state = 0;
-            s.log(LogDirection::Local, LogKind::Info, "stopped by the user");
-            s.recordFill(handoff_.size());
-        });
+        journal_.change(
+            [&](SessionJournal::State& s) { recordUserStop(s, discarded, handoff_.size()); });
         if (was_streaming) {
             // Written directly: send() refuses once the stop has begun.
             const std::string_view packet = controlPacket(ControlCode::Stop);

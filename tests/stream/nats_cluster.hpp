@@ -175,8 +175,9 @@ class Cluster {
     /// A probe published on node 1 until every other node's subscriber has one.
     bool waitRouted() {
         using namespace facsimile::stream;
-        std::vector<std::unique_ptr<NatsConnection>> subscribers;
+        // The counts outlive the subscriptions that write them (members go in reverse order).
         std::vector<std::unique_ptr<std::atomic<int>>> received;
+        std::vector<std::unique_ptr<NatsConnection>> subscribers;
         for (std::size_t i = 1; i < nodes_.size(); ++i) {
             NatsAddress address =
                 parseNatsAddress("nats://" + server(static_cast<int>(i)) + "/facsimile.test.ready");

@@ -153,6 +153,10 @@ TEST_CASE("NATS: published on node 1 and relayed from nodes 2 and 3 while node 2
     for (int i = 0; i < 3; ++i) players_b.push_back(std::make_unique<TimedPeer>(server_b->port()));
     REQUIRE(log_a.waitFor("(client 3)"));
     REQUIRE(log_b.waitFor("(client 3)"));
+    // A fourth player of relay B pauses after its first packet and never resumes: it holds up
+    // nobody (each player has its own cursor and flow control).
+    auto paused = RawPeer::connect(server_b->port());
+    REQUIRE(log_b.waitFor("(client 4)"));
     // A subscription's interest reaches the other nodes a moment after it is made: probe from
     // node 1 until both relays hear it (each reports the probe as not the stream's).
     {
@@ -173,6 +177,8 @@ TEST_CASE("NATS: published on node 1 and relayed from nodes 2 and 3 while node 2
                                     at(cluster.server(0), subject), publishing,
                                     log_publisher.sink());
     publisher.start();
+    REQUIRE(frameNumber(paused->readPacket()) == 0);
+    REQUIRE(paused->send("{-1}{1}"));
 
     REQUIRE(eventually([&] { return relay_a->counters().frames >= 60; }));
     cluster.stop(1, SIGKILL);  // node 2 crashes
@@ -212,6 +218,10 @@ TEST_CASE("NATS: published on node 1 and relayed from nodes 2 and 3 while node 2
         CHECK(players_b[i]->strictlyIncreasing());
         CHECK(players_b[i]->frames().size() == static_cast<std::size_t>(frames));
     }
+    const std::optional<stream::ClientStatus> held = clientStatus(*server_b, 4);
+    REQUIRE(held);
+    CHECK(held->state == stream::ClientState::Paused);
+    CHECK(held->packets_sent == 1);
 }
 
 TEST_CASE(
