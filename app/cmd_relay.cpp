@@ -39,14 +39,17 @@ void runRelay(RelayArguments& args) {
     std::shared_ptr<stream::NatsRelaySource> source;
     try {
         source = std::make_shared<stream::NatsRelaySource>(address, args.relay, print);
-        source->start();
     } catch (const std::invalid_argument& error) {
         throw CommandError(std::string("relay: --publisher-timeout: ") + error.what());
-    } catch (const stream::NatsError& error) {
-        throw CommandError(std::string("relay: ") + error.what());
     }
     try {
+        // The settings are checked before NATS is reached, the port bound after.
         stream::Server server(source, settings, print);
+        try {
+            source->start();
+        } catch (const stream::NatsError& error) {
+            throw CommandError(std::string("relay: ") + error.what());
+        }
         server.start();
         print("relaying " + source->origin() + " to players on " + server.address() + ", " +
               std::to_string(settings.threads) + " thread" + (settings.threads == 1 ? "" : "s"));

@@ -87,6 +87,8 @@ void runServe(ServeArguments& args) {
         std::fflush(stdout);
     };
     try {
+        // The settings are checked before NATS is reached, the port bound after.
+        stream::Server server(shared, args.server.settings, print);
         std::unique_ptr<stream::NatsPublisher> publisher;
         if (publish_to) {
             stream::NatsPublisherSettings publishing;
@@ -104,7 +106,6 @@ void runServe(ServeArguments& args) {
                 throw CommandError(std::string("--publish: ") + error.what());
             }
         }
-        stream::Server server(shared, args.server.settings, print);
         server.start();
         print("serving " + summary);
         print("interrupted (" + signals.wait() + "): stopping");

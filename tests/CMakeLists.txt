@@ -218,6 +218,9 @@ add_test(NAME "app: relay refuses a wildcard subject"
 add_test(NAME "app: relay names the NATS server it cannot reach"
          COMMAND ${EXPECT_FAILURE} "relay: cannot connect to NATS at nats://127.0.0.1:1"
                  ${FACSIMILE_EXE} relay nats://127.0.0.1:1/face.alice --port 0)
+add_test(NAME "app: relay checks its settings before reaching NATS"
+         COMMAND ${EXPECT_FAILURE} "cannot relay: --threads 0 is outside 1..256"
+                 ${FACSIMILE_EXE} relay nats://127.0.0.1:1/face.alice --threads 0)
 add_test(NAME "app: serve --publish refuses a subject with a space"
          COMMAND ${EXPECT_FAILURE} "--publish 'nats://127.0.0.1:1/face alice': subject 'face alice': a subject has no spaces"
                  ${FACSIMILE_EXE} serve ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --publish "nats://127.0.0.1:1/face alice")

@@ -21,9 +21,13 @@ std::string joinedUrls(const std::vector<std::string>& urls) {
 std::string natsReason(natsStatus status) {
     std::string text = natsStatus_GetText(status);
     natsStatus last = NATS_OK;
-    const char* detail = nats_GetLastError(&last);
-    if (detail && *detail && text.find(detail) == std::string::npos &&
-        std::string_view(detail) != text)
+    const char* last_error = nats_GetLastError(&last);
+    std::string_view detail = last_error ? last_error : "";
+    // The library's detail starts with its source position, "(conn.c:2088): ": not for users.
+    if (!detail.empty() && detail.front() == '(')
+        if (const std::size_t end = detail.find("): "); end != std::string_view::npos)
+            detail.remove_prefix(end + 3);
+    if (!detail.empty() && text.find(detail) == std::string::npos)
         text += " (" + std::string(detail) + ")";
     return text;
 }
@@ -36,7 +40,9 @@ void natsCheck(natsStatus status, const std::string& what) {
 
 NatsConnection::NatsConnection(const NatsAddress& address, NatsConnectionSettings settings,
                                LogSink sink)
-    : address_(address), servers_text_(joinedUrls(natsServerUrls(address))), sink_(std::move(sink)) {
+    : address_(address),
+      servers_text_(joinedUrls(natsServerUrls(address))),
+      sink_(std::move(sink)) {
     const std::vector<std::string> urls = natsServerUrls(address_);
     std::vector<const char*> pointers;
     for (const std::string& url : urls) pointers.push_back(url.c_str());
@@ -87,13 +93,13 @@ NatsConnection::~NatsConnection() {
 
 void NatsConnection::publish(std::string_view data) {
     natsCheck(natsConnection_Publish(connection_, address_.subject.c_str(), data.data(),
-                                 static_cast<int>(data.size())),
-          "cannot publish on '" + address_.subject + "' at " + servers_text_);
+                                     static_cast<int>(data.size())),
+              "cannot publish on '" + address_.subject + "' at " + servers_text_);
 }
 
 void NatsConnection::flush(std::chrono::milliseconds timeout) {
     natsCheck(natsConnection_FlushTimeout(connection_, timeout.count()),
-          "cannot flush '" + address_.subject + "' to " + servers_text_);
+              "cannot flush '" + address_.subject + "' to " + servers_text_);
 }
 
 void NatsConnection::subscribe(MessageHandler handler) {
@@ -102,11 +108,11 @@ void NatsConnection::subscribe(MessageHandler handler) {
     const std::string failure =
         "cannot subscribe to '" + address_.subject + "' at " + servers_text_;
     natsCheck(natsConnection_Subscribe(&subscription_, connection_, address_.subject.c_str(),
-                                   &NatsConnection::onMessage, this),
-          failure);
-    natsCheck(natsSubscription_SetOnCompleteCB(subscription_, &NatsConnection::onSubscriptionComplete,
-                                           this),
-          failure);
+                                       &NatsConnection::onMessage, this),
+              failure);
+    natsCheck(natsSubscription_SetOnCompleteCB(subscription_,
+                                               &NatsConnection::onSubscriptionComplete, this),
+              failure);
     // Room for a few seconds of a busy subject; past it the library counts drops (dropped()).
     natsCheck(natsSubscription_SetPendingLimits(subscription_, 65536, 64 * 1024 * 1024), failure);
     // The subscription is known to the server before anyone relies on it.
