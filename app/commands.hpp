@@ -13,7 +13,7 @@ namespace facsimile::app {
 
 /// Thrown by a command for bad input or a failed operation; main prints it and exits non-zero.
 class CommandError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 

@@ -10,6 +10,7 @@
 #include <doctest/doctest.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -145,6 +146,8 @@ class Cluster {
         const pid_t pid = ::fork();
         REQUIRE_MESSAGE(pid >= 0, "cannot fork for nats-server");
         if (pid == 0) {
+            // A test process that dies (a sanitizer's halt, a crash) takes its servers with it.
+            ::prctl(PR_SET_PDEATHSIG, SIGKILL);
             // Quiet: its log would drown the test output.
             const int null = ::open("/dev/null", O_WRONLY);
             if (null >= 0) {
