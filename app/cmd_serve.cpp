@@ -1,9 +1,8 @@
 // `facsimile serve`: streams a script or an OpenFace CSV to remote players over TCP until
 // interrupted (Ctrl-C or SIGTERM). The first line on standard output is "listening on HOST:PORT".
 
-#include <signal.h>
-
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +15,8 @@
 #include "face/data_paths.hpp"
 #include "facs/expressions.hpp"
 #include "facs/notation.hpp"
+#include "serving.hpp"
+#include "stream/nats_publisher.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 
@@ -25,11 +26,11 @@ namespace {
 struct ServeArguments {
     std::string source;
     std::string expressions;
-    stream::ServerSettings settings;
+    ServerOptions server;
     double rate_hz = 0.0;
     bool rate_given = false;
-    std::string mode = "full";
-    double step = 0.02;
+    std::string publish;  ///< nats://HOST:PORT/SUBJECT, or empty
+    double key_interval = 1.0;
     OpenFaceArguments openface;
 };
 
@@ -42,7 +43,8 @@ std::string pacing(const stream::StreamSource& source, const stream::ServerSetti
     else
         text = "as fast as flow control allows";
     text += ", window " + std::to_string(settings.window) + ", at most " +
-            std::to_string(settings.max_clients) + " clients";
+            std::to_string(settings.max_clients) + " clients on " +
+            std::to_string(settings.threads) + " thread" + (settings.threads == 1 ? "" : "s");
     if (settings.loop) text += ", looping";
     const stream::EncoderSettings& encoding = settings.encoding;
     if (encoding.mode == stream::StreamMode::Changes)
@@ -58,9 +60,8 @@ std::string pacing(const stream::StreamSource& source, const stream::ServerSetti
 }
 
 void runServe(ServeArguments& args) {
-    if (args.rate_given) args.settings.rate_hz = args.rate_hz;
-    args.settings.encoding.mode = parseStreamModeArgument(args.mode);
-    args.settings.encoding.step_hundredths = parseStepHundredths(args.step);
+    if (args.rate_given) args.server.settings.rate_hz = args.rate_hz;
+    applyServerOptions(args.server);
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;
     try {
@@ -69,36 +70,51 @@ void runServe(ServeArguments& args) {
     } catch (const stream::SourceError& error) {
         throw CommandError(error.what());
     }
-    const std::string summary = source.describe() + "; " + pacing(source, args.settings);
+    const std::string summary = source.describe() + "; " + pacing(source, args.server.settings);
+    std::optional<stream::NatsAddress> publish_to;
+    if (!args.publish.empty()) {
+        try {
+            publish_to = stream::parseNatsAddress(args.publish);
+        } catch (const std::invalid_argument& error) {
+            throw CommandError(std::string("--publish ") + error.what());
+        }
+    }
+    // The server and the publisher read the same recording, each through its own cursors.
+    auto shared = std::make_shared<stream::RecordedSource>(std::move(source));
 
-    // Block the signals before the server thread exists so that it inherits the mask and only
-    // sigwait() below sees them.
-    sigset_t signals;
-    sigemptyset(&signals);
-    sigaddset(&signals, SIGINT);
-    sigaddset(&signals, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    StopSignals signals;
 
     auto print = [](const std::string& line) {
         std::printf("%s\n", line.c_str());
         std::fflush(stdout);
     };
     try {
-        stream::Server server(std::move(source), args.settings, print);
+        // The settings are checked before NATS is reached, the port bound after.
+        stream::Server server(shared, args.server.settings, print);
+        std::unique_ptr<stream::NatsPublisher> publisher;
+        if (publish_to) {
+            stream::NatsPublisherSettings publishing;
+            publishing.encoding = args.server.settings.encoding;
+            publishing.rate_hz = args.server.settings.rate_hz;
+            publishing.loop = args.server.settings.loop;
+            publishing.key_interval_seconds = args.key_interval;
+            try {
+                publisher =
+                    std::make_unique<stream::NatsPublisher>(shared, *publish_to, publishing, print);
+                publisher->start();
+            } catch (const std::invalid_argument& error) {
+                throw CommandError(std::string("--publish: ") + error.what());
+            } catch (const stream::NatsError& error) {
+                throw CommandError(std::string("--publish: ") + error.what());
+            }
+        }
         server.start();
         print("serving " + summary);
-        int received = 0;
-        sigwait(&signals, &received);
-        print(std::string("interrupted (") + (received == SIGINT ? "SIGINT" : "SIGTERM") +
-              "): stopping");
+        print("interrupted (" + signals.wait() + "): stopping");
         server.stop();
     } catch (const stream::ServerError& error) {
-        pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
-        if (!error.problems().empty())
-            throw CommandError("cannot serve: " + describeServerProblems(error.problems()));
-        throw CommandError(error.what());
+        throwServerError(error, "serve");
     }
-    pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
 }
 
 }  // namespace
@@ -114,49 +130,24 @@ void addServeCommand(CLI::App& app) {
                      "script (one expression a line: notation or a name; '#' comments) or "
                      "OpenFace 2.x CSV (recognised by its header)")
         ->required();
-    command->add_option("--host", args->settings.host, "address to listen on")
-        ->capture_default_str();
-    command->add_option("--port", args->settings.port, "TCP port; 0 takes a free one")
-        ->capture_default_str();
-    command->add_flag("--loop", args->settings.loop,
+    addServerOptions(*command, args->server, "clients");
+    command->add_flag("--loop", args->server.settings.loop,
                       "start the source again at its end instead of ending the transmission");
     auto* rate =
         command->add_option("--rate", args->rate_hz,
                             "packets per second (default: CSV timestamps; scripts as fast as flow "
                             "control allows)");
+    command->add_option("--publish", args->publish,
+                        "also publish the stream, in --mode, to NATS: "
+                        "nats://HOST:PORT[,HOST:PORT...]/SUBJECT (docs/scaling.md)");
     command
-        ->add_option("--window", args->settings.window,
-                     "packets a client may have unacknowledged (1 = stop and wait)")
-        ->capture_default_str();
-    command
-        ->add_option("--max-clients", args->settings.max_clients,
-                     "clients served at once; one more is told \"server full\" and closed")
-        ->capture_default_str();
-    command
-        ->add_option("--ack-timeout", args->settings.ack_timeout_seconds,
-                     "close a client that leaves a packet unacknowledged this many seconds while "
-                     "not paused (0 never)")
+        ->add_option("--key-interval", args->key_interval,
+                     "--publish with changes or keyframes: seconds between whole-face keys, the "
+                     "longest a late joiner waits (full: every frame is one)")
         ->capture_default_str();
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
     addOpenFaceOptions(*command, args->openface);
-    command
-        ->add_option("--mode", args->mode,
-                     "full (the paper's packets), or the extension changes or keyframes for "
-                     "players that offer it (docs/protocol.md); others still get full")
-        ->capture_default_str();
-    command
-        ->add_option("--tolerance", args->settings.encoding.tolerance,
-                     "keyframes: largest miss allowed between key frames, AU intensity 0..1")
-        ->capture_default_str();
-    command
-        ->add_option("--step", args->step,
-                     "changes, keyframes: quantisation step of intensities, whole hundredths")
-        ->capture_default_str();
-    command
-        ->add_option("--max-interval", args->settings.encoding.max_interval,
-                     "keyframes: seconds between key frames at most")
-        ->capture_default_str();
     command->callback([args, rate] {
         args->rate_given = rate->count() > 0;
         runServe(*args);

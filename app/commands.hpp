@@ -13,7 +13,7 @@ namespace facsimile::app {
 
 /// Thrown by a command for bad input or a failed operation; main prints it and exits non-zero.
 class CommandError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
@@ -25,5 +25,6 @@ void addBlendCommand(CLI::App& app);
 void addMixCommand(CLI::App& app);
 void addEncodeCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
+void addRelayCommand(CLI::App& app);
 
 }  // namespace facsimile::app

@@ -150,6 +150,13 @@ add_test(NAME "app: serve and play the six basic expressions end to end"
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --speed 20)
 set_tests_properties("app: serve and play the six basic expressions end to end" PROPERTIES
                      PASS_REGULAR_EXPRESSION "\"packets_played\": 7")
+# The NATS path with the real commands: serve --publish, relay, play (docs/scaling.md).
+add_test(NAME "app: serve --publish, relay and play the six basic expressions through NATS"
+         COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/publish_relay_play.sh ${FACSIMILE_EXE}
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt)
+set_tests_properties("app: serve --publish, relay and play the six basic expressions through NATS"
+                     PROPERTIES PASS_REGULAR_EXPRESSION "\"packets_played\": 7" SKIP_RETURN_CODE 77
+                     TIMEOUT 90)
 if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   add_test(NAME "app: serve and play the real OpenFace clip end to end"
            COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
@@ -204,8 +211,28 @@ add_test(NAME "app: play checks the Figure 4 fields"
          COMMAND ${EXPECT_FAILURE} "--player-buffer 20 is larger than --buffer 10"
                  ${FACSIMILE_EXE} play 9999 --buffer 10 --player-buffer 20)
 add_test(NAME "app: play refuses a source scheme it does not know"
-         COMMAND ${EXPECT_FAILURE} "unknown source scheme 'nats' (known: tcp)" ${FACSIMILE_EXE} play
-                 nats://127.0.0.1:4222)
+         COMMAND ${EXPECT_FAILURE} "unknown source scheme 'mqtt' (known: tcp, nats)" ${FACSIMILE_EXE}
+                 play mqtt://127.0.0.1:1883)
+# NATS addresses (docs/scaling.md): a subject is required and names one stream; an unreachable
+# server is named. Port 1 on loopback: nothing listens there.
+add_test(NAME "app: play refuses a nats address without a subject"
+         COMMAND ${EXPECT_FAILURE} "'nats://127.0.0.1:4222': no subject after the server"
+                 ${FACSIMILE_EXE} play nats://127.0.0.1:4222)
+add_test(NAME "app: relay refuses a wildcard subject"
+         COMMAND ${EXPECT_FAILURE} "a wildcard ('*', '>') names many subjects, not one stream"
+                 ${FACSIMILE_EXE} relay nats://127.0.0.1:4222/face.* --port 0)
+add_test(NAME "app: relay names the NATS server it cannot reach"
+         COMMAND ${EXPECT_FAILURE} "relay: cannot connect to NATS at nats://127.0.0.1:1"
+                 ${FACSIMILE_EXE} relay nats://127.0.0.1:1/face.alice --port 0)
+add_test(NAME "app: relay checks its settings before reaching NATS"
+         COMMAND ${EXPECT_FAILURE} "cannot relay: --threads 0 is outside 1..256"
+                 ${FACSIMILE_EXE} relay nats://127.0.0.1:1/face.alice --threads 0)
+add_test(NAME "app: serve --publish refuses a subject with a space"
+         COMMAND ${EXPECT_FAILURE} "--publish 'nats://127.0.0.1:1/face alice': subject 'face alice': a subject has no spaces"
+                 ${FACSIMILE_EXE} serve ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --publish "nats://127.0.0.1:1/face alice")
+add_test(NAME "app: serve --publish names the NATS server it cannot reach"
+         COMMAND ${EXPECT_FAILURE} "--publish: cannot connect to NATS at nats://127.0.0.1:1"
+                 ${FACSIMILE_EXE} serve ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --rate 25 --publish nats://127.0.0.1:1/face.alice)
 add_test(NAME "app: serve refuses a script line that is not FACS"
          COMMAND ${EXPECT_FAILURE} "AU 99 is not a FACS code" ${FACSIMILE_EXE} serve
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_script.txt --port 0)

@@ -123,11 +123,26 @@ class KeyFrameSource {
 
 using KeyFrameSourceFactory = std::unique_ptr<KeyFrameSource> (*)(const KeyFrameSourceContext&);
 
+// ---- what every source does the same way, on its own thread ------------------------------------
+
+/// Moves up to `most` key frames from the front of `receiver` into `handoff` (while it takes
+/// them); returns their packet numbers, for the playout observer.
+std::vector<std::uint64_t> moveIntoHandoff(std::deque<KeyFrame>& receiver, KeyFrameHandoff& handoff,
+                                           std::size_t most);
+/// The session failed (unless it had already ended): Failed with `why`, counted and logged.
+void recordFailure(SessionJournal::State& state, const std::string& why);
+/// The user's stop: Stopped (unless already over), `discarded` key frames counted, the Receiver
+/// empty, flow control off, logged; `playout_fill` for the fill history.
+void recordUserStop(SessionJournal::State& state, std::size_t discarded, std::size_t playout_fill);
+
 /// One kind of source in the registry.
 struct KeyFrameSourceKind {
     std::string_view scheme;       ///< "tcp"
     std::string_view description;  ///< for --help and messages
     KeyFrameSourceFactory make;
+    /// The address names a subject after the servers (SCHEME://HOST:PORT[,HOST:PORT...]/SUBJECT,
+    /// nats_stream.hpp) rather than one host and port.
+    bool takes_subject = false;
 };
 
 /// Every registered source; the first is the default for addresses without a scheme.
@@ -137,15 +152,19 @@ const KeyFrameSourceKind* findKeyFrameSource(std::string_view scheme);
 /// "tcp" (or "tcp, nats"): for messages.
 std::string knownSchemes();
 
-/// Where a player connects: SCHEME://[HOST:]PORT, or [HOST:]PORT for the default scheme.
+/// Where a player connects: SCHEME://[HOST:]PORT, or [HOST:]PORT for the default scheme; for a
+/// source that takes a subject, SCHEME://HOST:PORT[,HOST:PORT...]/SUBJECT.
 struct SourceAddress {
     std::string scheme;
     std::string host;
     int port{kDefaultPort};
+    std::string subject;                 ///< sources that take one
+    std::vector<HostPort> more_servers;  ///< the servers after the first, in order
 };
-/// Parses "tcp://10.0.0.2:9999", "10.0.0.2:9999" or "9999" (the default scheme, tcp). Throws
-/// std::invalid_argument naming the text and the problem: an unknown scheme (listing the known
-/// ones), or what parseHostPort refuses.
+/// Parses "tcp://10.0.0.2:9999", "10.0.0.2:9999" or "9999" (the default scheme, tcp), or
+/// "nats://a:4222,b:4222/face.alice". Throws std::invalid_argument naming the text and the
+/// problem: an unknown scheme (listing the known ones), what parseHostPort refuses, or for nats
+/// what parseNatsAddress refuses.
 SourceAddress parseSourceAddress(std::string_view text,
                                  std::string_view default_host = "127.0.0.1");
 
