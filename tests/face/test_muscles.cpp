@@ -155,7 +155,7 @@ TEST_CASE("sheet muscles: mentalis raises the chin, the lower lip depressor lowe
     CHECK(std::abs(lip.at("upper_inner_lip").y - rest("upper_inner_lip").y) < 0.02f);
 }
 
-TEST_CASE("risorius stretches the mouth sideways; levator anguli oris lifts the corner") {
+TEST_CASE("risorius stretches the mouth sideways, levator anguli oris lifts the corner") {
     auto stretch = deformed({{"Left_Risorius", 1.0f}});
     CHECK(stretch.at("lip_corner_left").x > rest("lip_corner_left").x + kVisible);
     auto lift = deformed({{"Left_Levator_Anguli_Oris", 1.0f}});

@@ -77,7 +77,7 @@ TEST_CASE("the shipped library calibrates Table 1's AUs plus 11, 25, 27, 43 and 
     }
 }
 
-TEST_CASE("AU1 raises the inner brow more than the outer; AU2 the reverse") {
+TEST_CASE("AU1 raises the inner brow more than the outer, AU2 the reverse") {
     Shape rest = restShape(), au1 = shapeOf(1), au2 = shapeOf(2);
     for (const char* side : {"left", "right"}) {
         CAPTURE(side);
@@ -99,7 +99,7 @@ TEST_CASE("AU4 lowers and draws the brows together") {
     CHECK(gap < gap_rest - 2 * kVisible);
 }
 
-TEST_CASE("AU5 widens the eye opening; AU6 and AU7 narrow it; AU43 and AU45 close it") {
+TEST_CASE("AU5 widens the eye opening, AU6 and AU7 narrow it, AU43 and AU45 close it") {
     float rest = eyeOpening(restShape());
     CHECK(eyeOpening(shapeOf(5)) > rest + 2 * kVisible);
     CHECK(eyeOpening(shapeOf(6)) < rest * 0.85f);
@@ -120,7 +120,7 @@ TEST_CASE("AU9 and AU10 raise the upper lip") {
     CHECK(shapeOf(9).at("nose_wing_left").y > rest.at("nose_wing_left").y + kVisible);
 }
 
-TEST_CASE("AU12 lifts the lip corners outwards; AU15 lowers them") {
+TEST_CASE("AU12 lifts the lip corners outwards, AU15 lowers them") {
     Shape rest = restShape(), au12 = shapeOf(12), au15 = shapeOf(15);
     for (const char* corner : {"lip_corner_left", "lip_corner_right"}) {
         CAPTURE(corner);
@@ -130,13 +130,13 @@ TEST_CASE("AU12 lifts the lip corners outwards; AU15 lowers them") {
     }
 }
 
-TEST_CASE("AU17 raises the lower lip; AU16 lowers it") {
+TEST_CASE("AU17 raises the lower lip, AU16 lowers it") {
     Shape rest = restShape();
     CHECK(shapeOf(17).at("lower_lip").y > rest.at("lower_lip").y + kVisible);
     CHECK(shapeOf(16).at("lower_lip").y < rest.at("lower_lip").y - kVisible);
 }
 
-TEST_CASE("AU20 stretches the mouth sideways; AU23 narrows it") {
+TEST_CASE("AU20 stretches the mouth sideways, AU23 narrows it") {
     Shape rest = restShape();
     auto width = [](const Shape& s) {
         return s.at("lip_corner_left").x - s.at("lip_corner_right").x;
@@ -145,7 +145,7 @@ TEST_CASE("AU20 stretches the mouth sideways; AU23 narrows it") {
     CHECK(width(shapeOf(23)) < width(rest) - 2 * kVisible);
 }
 
-TEST_CASE("AU25 parts the lips; AU26 and AU27 drop the jaw, 27 further") {
+TEST_CASE("AU25 parts the lips, AU26 and AU27 drop the jaw, 27 further") {
     Shape rest = restShape();
     auto gap = [](const Shape& s) { return s.at("upper_inner_lip").y - s.at("lower_inner_lip").y; };
     CHECK(gap(rest) < 0.01f);
@@ -311,7 +311,7 @@ TEST_CASE("every single AU the library calibrates has a geometric check") {
     }
 }
 
-TEST_CASE("AU 43, 45 and 46 close the eye; AU 46 only the left one (a wink)") {
+TEST_CASE("AU 43, 45 and 46 close the eye, AU 46 only the left one (a wink)") {
     const float open = eyeOpening(restShape());
     CHECK(eyeOpening(shapeOf(43)) < 0.05f);
     Shape wink = shapeOf(46);

@@ -82,7 +82,7 @@ TEST_CASE(
     }
 }
 
-TEST_CASE("fault: a client dies mid-packet; the server logs it and the other clients go on") {
+TEST_CASE("fault: a client dies mid-packet, the server logs it and the other clients go on") {
     ServerLog log;
     auto server = startServer(script(8), log);
     for (const bool reset : {false, true}) {
@@ -267,7 +267,7 @@ TEST_CASE("fault: a client flooding garbage is counted, logged at a bounded rate
     CHECK(flood->readPacket() == "{5}");
 }
 
-TEST_CASE("fault: a server flooding garbage; the player skips it, keeps a bounded log and plays") {
+TEST_CASE("fault: a server flooding garbage, the player skips it, keeps a bounded log and plays") {
     RawListener listener;
     ManualClock clock;
     Player player(playerSettings(listener.port()), testResources(), clock);
@@ -351,7 +351,7 @@ TEST_CASE("fault: a server that ignores {-1} cannot overfill the Receiver, in ei
 
 // ---- the connection limit ----------------------------------------------------------------------
 
-TEST_CASE("fault: clients beyond --max-clients are refused with a line; the others are unharmed") {
+TEST_CASE("fault: clients beyond --max-clients are refused with a line, the others are unharmed") {
     ServerLog log;
     stream::ServerSettings settings;
     settings.max_clients = 2;
@@ -390,7 +390,7 @@ TEST_CASE("fault: clients beyond --max-clients are refused with a line; the othe
 
 // ---- the server restarted under a playing player ------------------------------------------------
 
-TEST_CASE("fault: the server restarts; the player plays what it has, then reconnects on request") {
+TEST_CASE("fault: the server restarts, the player plays what it has, then reconnects on request") {
     // Both logs outlive the servers that write to them (declared before `server`).
     ServerLog first_log;
     ServerLog second_log;

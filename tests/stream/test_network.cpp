@@ -115,7 +115,7 @@ TEST_CASE("--window K lets K packets go unacknowledged") {
     CHECK(status->packets_sent == 6);
 }
 
-TEST_CASE("pause holds a client's stream until resume; stop ends that client only") {
+TEST_CASE("pause holds a client's stream until resume, stop ends that client only") {
     ServerLog log;
     const stream::StreamSource source = numberedScript(10);
     auto server = startServer(source, log);
@@ -145,7 +145,7 @@ TEST_CASE("pause holds a client's stream until resume; stop ends that client onl
     CHECK(second->readPacket() == source.frames[2].packet);
 }
 
-TEST_CASE("bad input from a client is logged and ignored; the stream goes on") {
+TEST_CASE("bad input from a client is logged and ignored, the stream goes on") {
     ServerLog log;
     const stream::StreamSource source = numberedScript(5);
     auto server = startServer(source, log);

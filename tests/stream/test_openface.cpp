@@ -111,7 +111,7 @@ TEST_CASE("every eye sign: gaze less head pose to AU 61-64 at 30 degrees for int
     CHECK(packets[4] == "{52:0.5,62:0.333}");
 }
 
-TEST_CASE("a session's baseline: the median, or the opening seconds; distance needs one") {
+TEST_CASE("a session's baseline: the median, or the opening seconds, distance needs one") {
     // Someone who looks at a screen below the camera, the camera a little to one side.
     std::vector<PoseRow> rows(9);
     for (PoseRow& r : rows) {
@@ -146,7 +146,7 @@ TEST_CASE("a session's baseline: the median, or the opening seconds; distance ne
     }
 }
 
-TEST_CASE("--no-pose and --no-gaze leave their AUs out; AU 45 blinks come through") {
+TEST_CASE("--no-pose and --no-gaze leave their AUs out, AU 45 blinks come through") {
     PoseRow r;
     r.ry = 20;
     r.gaze_x = 10;
@@ -156,9 +156,9 @@ TEST_CASE("--no-pose and --no-gaze leave their AUs out; AU 45 blinks come throug
     no_pose.head_pose = false;
     OpenFaceOptions no_gaze = rawAngles();
     no_gaze.gaze = false;
-    CHECK(poseGazePackets({r}, rawAngles())[0] == "{12:0.5,45:0.8,52:0.5,61:1}");
-    CHECK(poseGazePackets({r}, no_pose)[0] == "{12:0.5,45:0.8,61:1}");
-    CHECK(poseGazePackets({r}, no_gaze)[0] == "{12:0.5,45:0.8,52:0.5}");
+    CHECK(poseGazePackets({r}, rawAngles())[0] == "{12:0.5,45D,52:0.5,61}");
+    CHECK(poseGazePackets({r}, no_pose)[0] == "{12:0.5,45D,61}");
+    CHECK(poseGazePackets({r}, no_gaze)[0] == "{12:0.5,45D,52:0.5}");
     // No face: neutral, head and eyes included.
     r.success = 0;
     CHECK(poseGazePackets({r}, rawAngles())[0] == "{}");

@@ -58,7 +58,7 @@ const char* kSmallHeader =
 
 }  // namespace
 
-TEST_CASE("a script mixes notation, packets and names; comments and blank lines are ignored") {
+TEST_CASE("a script mixes notation, packets and names, comments and blank lines are ignored") {
     const facs::ExpressionSet names = basicNames();
     const StreamSource source = stream::parseScript(
         "# greeting\n\nhappiness\n  {1,6,12,14}  \n12:0.75+L14 # half a "
@@ -119,7 +119,7 @@ TEST_CASE("the six basic expressions source follows Table 4") {
                          SourceError);
 }
 
-TEST_CASE("OpenFace rows become packets: AU_r / 5, clipped, rounded, floored; no face is neutral") {
+TEST_CASE("OpenFace rows become packets: AU_r / 5, clipped, rounded, floored, no face is neutral") {
     // Appended rather than `std::string(kSmallHeader) + "..."`: on that temporary GCC 12 reports
     // a false -Warray-bounds once the test is inlined into a unity batch.
     std::string clip = kSmallHeader;
