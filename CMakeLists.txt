@@ -55,6 +55,8 @@ pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# FACSvatar in and out (docs/ingest.md): ZeroMQ, with the header-only cppzmq over it.
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
 # Where the shipped data lives: the source tree's data/ for a build tree, and
 # <prefix>/share/facsimile once installed, found from the executable's own folder

@@ -26,6 +26,8 @@
 #include "facs/library.hpp"
 #include "render/offscreen_renderer.hpp"
 #include "stream/clock.hpp"
+#include "stream/ingest_source.hpp"
+#include "stream/openfacs.hpp"
 #include "stream/player.hpp"
 #include "stream/protocol.hpp"
 
@@ -50,7 +52,8 @@ struct PlayArguments {
     int fps = 60;
     bool verbose = false;
     std::string extensions;
-    int reconnect = 0;  ///< attempts in a row after a failed session; 0 never
+    int reconnect = 0;     ///< attempts in a row after a failed session; 0 never
+    std::string openfacs;  ///< HOST[:PORT] of an OpenFACS face to drive too; "" none
 };
 
 /// The pause before each reconnection attempt, so a server that is restarting has time to listen.
@@ -231,6 +234,17 @@ void runPlay(PlayArguments& args) {
     const auto frame_step = std::chrono::duration_cast<stream::Clock::duration>(
         std::chrono::duration<double>(1.0 / args.fps));
 
+    // OpenFACS out: a datagram per key frame played, sent from this (the player's) thread.
+    std::unique_ptr<stream::OpenFacsSender> openfacs;
+    if (!args.openfacs.empty()) {
+        try {
+            openfacs = std::make_unique<stream::OpenFacsSender>(
+                stream::parseAddress(args.openfacs, "127.0.0.1", stream::kOpenFacsDefaultPort),
+                args.settings.speed_ms);
+        } catch (const std::exception& error) {  // a bad address, or one that does not resolve
+            throw CommandError(std::string("--openfacs: ") + error.what());
+        }
+    }
     std::unique_ptr<stream::Player> player;
     try {
         player = std::make_unique<stream::Player>(args.settings, std::move(resources), clock);
@@ -294,6 +308,7 @@ void runPlay(PlayArguments& args) {
             player->stop();
         }
         const stream::PlaybackFrame& frame = player->update();
+        if (openfacs) openfacs->played(frame.key_frame);
         if (renderer) {
             // Render only while something is playing: waiting for the network must not put
             // still frames into the animation.
@@ -327,6 +342,13 @@ void runPlay(PlayArguments& args) {
     const stream::PlayerSnapshot snapshot = player->snapshot();
     printNewLog(snapshot, printed, args.verbose);
     printSummary(snapshot, args.settings);
+    if (openfacs)
+        std::printf(
+            "  OpenFACS: %zu datagrams sent to %s%s\n", openfacs->sent(), args.openfacs.c_str(),
+            openfacs->failed()
+                ? (", " + std::to_string(openfacs->failed()) + " refused (nothing listening?)")
+                      .c_str()
+                : "");
     if (renderer)
         std::printf("  wrote %zu frames (%dx%d, %d fps) to %s\n", frame_index, size.width,
                     size.height, args.fps, frames_dir.string().c_str());
@@ -398,6 +420,9 @@ void addPlayCommand(CLI::App& app) {
                      "seconds without a byte from the server, while not paused, after which the "
                      "connection is taken for dead (0 never)")
         ->capture_default_str();
+    command->add_option("--openfacs", args->openfacs,
+                        "also drive an OpenFACS face: one JSON datagram per key frame played to "
+                        "HOST[:PORT] (UDP, default port 5000; docs/ingest.md)");
     command
         ->add_option("--reconnect", args->reconnect,
                      "after the connection fails or dies, play what arrived, then connect again, "

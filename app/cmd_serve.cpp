@@ -9,13 +9,19 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "arguments.hpp"
 #include "commands.hpp"
 #include "face/data_paths.hpp"
+#include "face/rig.hpp"
+#include "facs/channel_set.hpp"
 #include "facs/expressions.hpp"
+#include "facs/library.hpp"
 #include "facs/notation.hpp"
+#include "stream/facsvatar_publisher.hpp"
+#include "stream/ingest_source.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 
@@ -30,14 +36,37 @@ struct ServeArguments {
     bool rate_given = false;
     std::string mode = "full";
     double step = 0.02;
+    std::string mapping;  ///< trackers: the ARKit mapping file (default: the shipped one)
+    std::string library;  ///< trackers: the AU library whose AUs are kept (default: shipped)
+    stream::FacsvatarOutSettings facsvatar_out;  ///< endpoint empty: not published
 };
 
-std::string pacing(const stream::StreamSource& source, const stream::ServerSettings& settings) {
+/// The AUs the AU library calibrates: a tracker's others are dropped, since no player could
+/// show them.
+std::set<int> calibratedAus(const std::string& library_path) {
+    const std::filesystem::path data = face::dataDirectory();
+    const std::filesystem::path path =
+        library_path.empty() ? data / "au_library.json" : std::filesystem::path(library_path);
+    try {
+        const face::Rig rig = face::Rig::load(data / "face" / "rig.json");
+        const facs::AuLibrary library = facs::AuLibrary::load(path, facs::fromRig(rig));
+        std::set<int> aus;
+        for (const facs::AuEntry* entry : library.list())
+            if (!entry->key.isCombination()) aus.insert(entry->key.au());
+        return aus;
+    } catch (const std::exception& error) {
+        throw CommandError(std::string("cannot tell which AUs to keep: ") + error.what());
+    }
+}
+
+std::string pacing(const stream::FrameSource& source, const stream::ServerSettings& settings) {
     std::string text;
     if (settings.rate_hz)
         text = "paced at " + std::to_string(*settings.rate_hz) + " packets/s";
-    else if (source.timed)
+    else if (source.timed() && source.frameCount())
         text = "paced by the CSV timestamps";
+    else if (source.timed())
+        text = "as frames arrive";
     else
         text = "as fast as flow control allows";
     text += ", window " + std::to_string(settings.window) + ", at most " +
@@ -61,39 +90,66 @@ void runServe(ServeArguments& args) {
     args.settings.encoding.mode = parseStreamModeArgument(args.mode);
     args.settings.encoding.step_hundredths = parseStepHundredths(args.step);
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
-    stream::StreamSource source;
-    try {
-        source = stream::loadSource(args.source, names ? &*names : nullptr);
-    } catch (const stream::SourceError& error) {
-        throw CommandError(error.what());
-    }
-    const std::string summary = source.describe() + "; " + pacing(source, args.settings);
-
-    // Block the signals before the server thread exists so that it inherits the mask and only
-    // sigwait() below sees them.
+    auto print = [](const std::string& line) {
+        std::printf("%s\n", line.c_str());
+        std::fflush(stdout);
+    };
+    // Block the signals before the server thread and a tracker's receiving thread exist so that
+    // they inherit the mask and only sigwait() below sees them.
     sigset_t signals;
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-    auto print = [](const std::string& line) {
-        std::printf("%s\n", line.c_str());
-        std::fflush(stdout);
-    };
+    stream::IngestOptions ingest;
+    ingest.names = names ? &*names : nullptr;
+    ingest.mapping = args.mapping;
+    stream::OpenedSource opened;
     try {
-        stream::Server server(std::move(source), args.settings, print);
+        if (stream::isIngestSource(args.source)) ingest.calibrated = calibratedAus(args.library);
+        opened = stream::openSource(args.source, ingest, print);
+    } catch (const std::runtime_error& error) {  // SourceError, MappingError, CommandError
+        pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+        throw CommandError(error.what());
+    }
+    const std::string summary = opened.summary + "; " + pacing(*opened.source, args.settings);
+
+    std::unique_ptr<stream::FacsvatarPublisher> facsvatar;
+    if (!args.facsvatar_out.endpoint.empty()) {
+        args.facsvatar_out.rate_hz = args.settings.rate_hz;
+        args.facsvatar_out.loop = args.settings.loop;
+        try {
+            facsvatar = std::make_unique<stream::FacsvatarPublisher>(opened.source,
+                                                                     args.facsvatar_out, print);
+        } catch (const stream::SourceError& error) {
+            pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+            throw CommandError(error.what());
+        }
+    }
+    try {
+        stream::Server server(opened.source, args.settings, print);
         server.start();
+        if (facsvatar) {
+            facsvatar->start();
+            print("publishing to FACSvatar at " + args.facsvatar_out.endpoint + ", topic '" +
+                  args.facsvatar_out.topic + "'");
+        }
         print("serving " + summary);
         int received = 0;
         sigwait(&signals, &received);
         print(std::string("interrupted (") + (received == SIGINT ? "SIGINT" : "SIGTERM") +
               "): stopping");
         server.stop();
+        if (facsvatar) facsvatar->stop();
+        if (opened.receiver) opened.receiver->stop();
     } catch (const stream::ServerError& error) {
         pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
         if (!error.problems().empty())
             throw CommandError("cannot serve: " + describeServerProblems(error.problems()));
+        throw CommandError(error.what());
+    } catch (const stream::SourceError& error) {  // --facsvatar-out refused by ZeroMQ
+        pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
         throw CommandError(error.what());
     }
     pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
@@ -109,9 +165,24 @@ void addServeCommand(CLI::App& app) {
         "CSV); runs until Ctrl-C");
     command
         ->add_option("SOURCE", args->source,
-                     "script (one expression a line: notation or a name; '#' comments) or "
-                     "OpenFace 2.x CSV (recognised by its header)")
+                     "script (one expression a line: notation or a name; '#' comments), "
+                     "OpenFace 2.x CSV (recognised by its header), or a tracker "
+                     "(docs/ingest.md): livelink://[HOST:]PORT, facsvatar://[HOST:]PORT[/TOPIC], "
+                     "FILE.jsonl or - (MediaPipe blendshapes)")
         ->required();
+    command->add_option("--mapping", args->mapping,
+                        "trackers: the ARKit-to-FACS mapping (default: the shipped "
+                        "mappings/arkit_to_facs.json)");
+    command->add_option("--facsvatar-out", args->facsvatar_out.endpoint,
+                        "also publish the stream in FACSvatar's format to this ZeroMQ endpoint "
+                        "(connecting, as its input modules do: tcp://127.0.0.1:5570)");
+    command
+        ->add_option("--facsvatar-topic", args->facsvatar_out.topic,
+                     "--facsvatar-out: the topic of each message")
+        ->capture_default_str();
+    command->add_option("--library", args->library,
+                        "trackers: keep only the AUs this AU library calibrates (default: the "
+                        "shipped au_library.json)");
     command->add_option("--host", args->settings.host, "address to listen on")
         ->capture_default_str();
     command->add_option("--port", args->settings.port, "TCP port; 0 takes a free one")

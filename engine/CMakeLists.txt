@@ -19,7 +19,7 @@ target_compile_definitions(facsimile_face PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${
 facsimile_layer(facsimile_facs facs facsimile_face)
 facsimile_precompile(facsimile_facs nlohmann/json.hpp)
 # Networking: standalone asio (Debian libasio-dev, header-only), without Boost.
-facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads)
+facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads PkgConfig::ZMQ)
 target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
 # An atomic of a small struct (the server's std::atomic<std::optional<clockid_t>>) is a call into
 # libatomic with clang, inlined by GCC: link libatomic where the compiler needs it.

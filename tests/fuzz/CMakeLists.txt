@@ -9,7 +9,8 @@
 #    compile with the project's compiler and warnings, and every input that once crashed stays a
 #    test (under AddressSanitizer too in build-asan).
 
-set(FUZZ_HARNESSES packets notation au_library rig openface script settings expressions rules mesh)
+set(FUZZ_HARNESSES packets notation au_library rig openface script settings expressions rules mesh
+                   livelink mediapipe facsvatar)
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   cmake_minimum_required(VERSION 3.25)
@@ -31,6 +32,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
                       -fsanitize=fuzzer-no-link ${SANITIZERS})
 
   find_package(Threads REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
   # The engine below rendering, and the suite's settings loader, compiled here with the fuzzer's
   # instrumentation; whatever draws is left out.
@@ -42,7 +45,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_compile_definitions(fuzz_engine PRIVATE FACSIMILE_DEFAULT_DATA_DIR="${ROOT}/data"
                              FACSIMILE_INSTALLED_DATA_FROM_EXE="../share/facsimile"
                              PUBLIC ASIO_STANDALONE)
-  target_link_libraries(fuzz_engine PUBLIC nlohmann_json::nlohmann_json glm::glm Threads::Threads)
+  target_link_libraries(fuzz_engine PUBLIC nlohmann_json::nlohmann_json glm::glm Threads::Threads
+                                           PkgConfig::ZMQ)
 
   foreach(harness ${FUZZ_HARNESSES})
     add_executable(fuzz_${harness} fuzz_${harness}.cpp)
