@@ -5,6 +5,10 @@
 #include <filesystem>
 
 #include "commands.hpp"
+#include "face/data_paths.hpp"
+#include "face/rig.hpp"
+#include "facs/channel_set.hpp"
+#include "facs/library.hpp"
 #include "facs/notation.hpp"
 #include "facs/shipped_data.hpp"
 
@@ -117,6 +121,24 @@ std::optional<facs::ExpressionSet> loadExpressionNames(const std::string& explic
         return facs::ExpressionSet::load(path);
     } catch (const facs::FacsDataError& error) {
         throw CommandError(error.what());
+    }
+}
+
+/// The AUs the AU library calibrates: a tracker's others are dropped, since no player could
+/// show them.
+std::set<int> calibratedAus(const std::string& library_path) {
+    const std::filesystem::path data = face::dataDirectory();
+    const std::filesystem::path path =
+        library_path.empty() ? data / "au_library.json" : std::filesystem::path(library_path);
+    try {
+        const face::Rig rig = face::Rig::load(data / "face" / "rig.json");
+        const facs::AuLibrary library = facs::AuLibrary::load(path, facs::fromRig(rig));
+        std::set<int> aus;
+        for (const facs::AuEntry* entry : library.list())
+            if (!entry->key.isCombination()) aus.insert(entry->key.au());
+        return aus;
+    } catch (const std::exception& error) {
+        throw CommandError(std::string("cannot tell which AUs to keep: ") + error.what());
     }
 }
 

@@ -3,6 +3,7 @@
 // a message naming the value and what is wrong with it.
 
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -39,5 +40,9 @@ std::string describeServerProblems(const std::vector<stream::ServerProblem>& pro
 /// The named expressions scripts may use: `explicit_path` (--expressions FILE), else the shipped
 /// file if present (nullopt when it is not).
 std::optional<facs::ExpressionSet> loadExpressionNames(const std::string& explicit_path);
+
+/// The single AUs the AU library at `library_path` (empty: the shipped one) calibrates on the
+/// shipped rig: what a tracker's stream keeps. Throws CommandError naming the file.
+std::set<int> calibratedAus(const std::string& library_path);
 
 }  // namespace facsimile::app

@@ -10,6 +10,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "facs/expressions.hpp"
 #include "facs/notation.hpp"
 #include "stream/encoding.hpp"
+#include "stream/ingest_source.hpp"
 #include "stream/number_format.hpp"
 #include "stream/source.hpp"
 
@@ -161,11 +163,16 @@ void runEncode(const EncodeArguments& args) {
     stream::StreamSource source;
     stream::AuTrack track;
     try {
-        source = stream::loadSource(args.source, names ? &*names : nullptr);
+        stream::IngestOptions ingest;
+        ingest.names = names ? &*names : nullptr;
+        ingest.calibrated = [] { return std::optional<std::set<int>>(calibratedAus("")); };
+        source = stream::loadRecording(args.source, ingest, [](const std::string& line) {
+            std::fprintf(stderr, "%s\n", line.c_str());
+        });
         track = stream::trackOf(
             source, stream::frameTimes(source, args.rate_given ? std::optional<double>(args.rate_hz)
                                                                : std::nullopt));
-    } catch (const stream::SourceError& error) {
+    } catch (const std::runtime_error& error) {  // SourceError, MappingError
         throw CommandError(error.what());
     }
     if (track.frameCount() < 2 || !(track.frameInterval() > 0.0))
@@ -208,7 +215,9 @@ void addEncodeCommand(CLI::App& app) {
         "faithfully the remote player reproduces it");
     command
         ->add_option("SOURCE", args->source,
-                     "OpenFace 2.x CSV, or a script (one expression a line; needs --rate)")
+                     "OpenFace 2.x CSV, a tracker's recording (MediaPipe FILE.jsonl, a Live Link "
+                     "recording: docs/ingest.md), or a script (one expression a line; needs "
+                     "--rate)")
         ->required();
     command->add_option("--mode", args->mode, "full (the paper's packets), changes or keyframes")
         ->capture_default_str();

@@ -39,25 +39,8 @@ struct ServeArguments {
     std::string mapping;  ///< trackers: the ARKit mapping file (default: the shipped one)
     std::string library;  ///< trackers: the AU library whose AUs are kept (default: shipped)
     stream::FacsvatarOutSettings facsvatar_out;  ///< endpoint empty: not published
+    std::string record;  ///< livelink://: also record the datagrams to this file
 };
-
-/// The AUs the AU library calibrates: a tracker's others are dropped, since no player could
-/// show them.
-std::set<int> calibratedAus(const std::string& library_path) {
-    const std::filesystem::path data = face::dataDirectory();
-    const std::filesystem::path path =
-        library_path.empty() ? data / "au_library.json" : std::filesystem::path(library_path);
-    try {
-        const face::Rig rig = face::Rig::load(data / "face" / "rig.json");
-        const facs::AuLibrary library = facs::AuLibrary::load(path, facs::fromRig(rig));
-        std::set<int> aus;
-        for (const facs::AuEntry* entry : library.list())
-            if (!entry->key.isCombination()) aus.insert(entry->key.au());
-        return aus;
-    } catch (const std::exception& error) {
-        throw CommandError(std::string("cannot tell which AUs to keep: ") + error.what());
-    }
-}
 
 std::string pacing(const stream::FrameSource& source, const stream::ServerSettings& settings) {
     std::string text;
@@ -105,9 +88,12 @@ void runServe(ServeArguments& args) {
     stream::IngestOptions ingest;
     ingest.names = names ? &*names : nullptr;
     ingest.mapping = args.mapping;
+    ingest.record = args.record;
+    ingest.calibrated = [&args] {
+        return std::optional<std::set<int>>(calibratedAus(args.library));
+    };
     stream::OpenedSource opened;
     try {
-        if (stream::isIngestSource(args.source)) ingest.calibrated = calibratedAus(args.library);
         opened = stream::openSource(args.source, ingest, print);
     } catch (const std::runtime_error& error) {  // SourceError, MappingError, CommandError
         pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
@@ -173,6 +159,9 @@ void addServeCommand(CLI::App& app) {
     command->add_option("--mapping", args->mapping,
                         "trackers: the ARKit-to-FACS mapping (default: the shipped "
                         "mappings/arkit_to_facs.json)");
+    command->add_option("--record", args->record,
+                        "livelink:// only: also record every datagram as it arrives, to serve "
+                        "or encode later as a file");
     command->add_option("--facsvatar-out", args->facsvatar_out.endpoint,
                         "also publish the stream in FACSvatar's format to this ZeroMQ endpoint "
                         "(connecting, as its input modules do: tcp://127.0.0.1:5570)");

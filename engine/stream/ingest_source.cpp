@@ -11,6 +11,7 @@
 #include "stream/facsvatar_receiver.hpp"
 #include "stream/livelink.hpp"
 #include "stream/livelink_receiver.hpp"
+#include "stream/livelink_recording.hpp"
 #include "stream/mediapipe.hpp"
 #include "stream/mediapipe_receiver.hpp"
 #include "stream/source.hpp"
@@ -48,14 +49,16 @@ HostPort parseListenAddress(std::string_view text, std::string_view rest,
     }
 }
 
-}  // namespace
-
-bool isIngestSource(std::string_view text) {
-    return text == "-" || text.find(kSchemeSeparator) != std::string_view::npos ||
-           (text.size() > 6 && text.substr(text.size() - 6) == ".jsonl");
+CalibratedFilter trackerFilter(const IngestOptions& options) {
+    return CalibratedFilter(options.calibrated ? options.calibrated() : std::nullopt);
 }
 
+}  // namespace
+
 OpenedSource openSource(std::string_view text, const IngestOptions& options, IngestLog log) {
+    if (!options.record.empty() && !text.starts_with("livelink://"))
+        throw SourceError("--record " + options.record.string() +
+                          ": only a livelink:// source can be recorded");
     OpenedSource opened;
     if (const std::size_t separator = text.find(kSchemeSeparator);
         separator != std::string_view::npos) {
@@ -64,7 +67,8 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
         if (scheme == "livelink") {
             auto receiver = std::make_unique<LiveLinkReceiver>(
                 parseListenAddress(text, rest, "0.0.0.0", kLiveLinkDefaultPort),
-                loadMapping(options), CalibratedFilter(options.calibrated), std::move(log));
+                loadMapping(options), trackerFilter(options), std::move(log));
+            if (!options.record.empty()) receiver->recordTo(options.record);
             receiver->start();
             opened.source = receiver->feed();
             opened.summary = receiver->describe() + ", live";
@@ -80,7 +84,7 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
                 parseListenAddress(text, rest.substr(0, slash), "127.0.0.1", kFacsvatarAuPort);
             auto receiver = std::make_unique<FacsvatarReceiver>(
                 "tcp://" + formatHostPort(address.host, address.port), topic,
-                CalibratedFilter(options.calibrated), std::move(log));
+                trackerFilter(options), std::move(log));
             receiver->start();
             opened.source = receiver->feed();
             opened.summary = receiver->describe() + ", live";
@@ -91,35 +95,51 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
                           std::string(scheme) + "' (known: livelink, facsvatar)");
     }
     if (text == "-") {
-        auto receiver = std::make_unique<MediaPipeReceiver>(
-            0, "stdin", loadMapping(options), CalibratedFilter(options.calibrated), std::move(log));
+        auto receiver = std::make_unique<MediaPipeReceiver>(0, "stdin", loadMapping(options),
+                                                            trackerFilter(options), std::move(log));
         receiver->start();
         opened.source = receiver->feed();
         opened.summary = receiver->describe() + ", live";
         opened.receiver = std::move(receiver);
         return opened;
     }
-    if (text.size() > 6 && text.substr(text.size() - 6) == ".jsonl") {
-        const std::string origin(text);
-        std::ifstream file(origin, std::ios::binary);
-        if (!file) throw SourceError(origin + ": cannot open: " + std::strerror(errno));
-        CalibratedFilter filter(options.calibrated);
-        StreamSource recording =
-            parseMediaPipeJsonl(file, origin, loadMapping(options), filter, log);
-        std::ostringstream summary;
-        summary << origin << ": " << recording.frames.size() << " frames over "
-                << recording.durationSeconds() << " s (MediaPipe blendshapes";
-        if (recording.neutral_frames > 0)
-            summary << ", " << recording.neutral_frames << " without a face";
-        summary << "), " << recording.totalBytes() << " bytes";
-        opened.summary = summary.str();
-        opened.source = std::make_shared<RecordedSource>(std::move(recording));
-        return opened;
-    }
-    StreamSource recording = loadSource(std::filesystem::path(std::string(text)), options.names);
-    opened.summary = recording.describe();
+    StreamSource recording =
+        loadRecording(std::filesystem::path(std::string(text)), options, log, &opened.summary);
     opened.source = std::make_shared<RecordedSource>(std::move(recording));
     return opened;
+}
+
+StreamSource loadRecording(const std::filesystem::path& path, const IngestOptions& options,
+                           const IngestLog& log, std::string* summary) {
+    const std::string origin = path.string();
+    std::ifstream file(path, std::ios::binary);
+    if (!file) throw SourceError(origin + ": cannot open: " + std::strerror(errno));
+    std::string start(kLiveLinkRecordingMagic.size(), '\0');
+    file.read(start.data(), static_cast<std::streamsize>(start.size()));
+    start.resize(static_cast<std::size_t>(file.gcount()));
+    file.clear();
+    file.seekg(0);
+    const bool jsonl = path.extension() == ".jsonl";
+    if (!jsonl && !isLiveLinkRecording(start)) {
+        StreamSource recording = loadSource(path, options.names);
+        if (summary) *summary = recording.describe();
+        return recording;
+    }
+    CalibratedFilter filter = trackerFilter(options);
+    StreamSource recording =
+        jsonl ? parseMediaPipeJsonl(file, origin, loadMapping(options), filter, log)
+              : parseLiveLinkRecording(file, origin, loadMapping(options), filter, log);
+    if (summary) {
+        std::ostringstream text;
+        text << origin << ": " << recording.frames.size() << " frames over "
+             << recording.durationSeconds() << " s ("
+             << (jsonl ? "MediaPipe blendshapes" : "Live Link recording");
+        if (recording.neutral_frames > 0)
+            text << ", " << recording.neutral_frames << " without a face";
+        text << "), " << recording.totalBytes() << " bytes";
+        *summary = text.str();
+    }
+    return recording;
 }
 
 }  // namespace facsimile::stream

@@ -203,6 +203,19 @@ LiveLinkPacket decodeLiveLink(std::span<const std::uint8_t> datagram) {
     return packet;
 }
 
+void writeLiveLinkRecord(std::ostream& out, double seconds,
+                         std::span<const std::uint8_t> datagram) {
+    std::vector<std::uint8_t> header;
+    const auto bits = std::bit_cast<std::uint64_t>(seconds);
+    putU32(header, static_cast<std::uint32_t>(bits >> 32));
+    putU32(header, static_cast<std::uint32_t>(bits & 0xFFFFFFFFu));
+    putU32(header, static_cast<std::uint32_t>(datagram.size()));
+    out.write(reinterpret_cast<const char*>(header.data()),
+              static_cast<std::streamsize>(header.size()));
+    out.write(reinterpret_cast<const char*>(datagram.data()),
+              static_cast<std::streamsize>(datagram.size()));
+}
+
 std::vector<std::uint8_t> encodeLiveLink(const LiveLinkFrame& frame, bool face) {
     std::vector<std::uint8_t> out;
     out.reserve(1 + 8 + frame.device_id.size() + frame.subject.size() + kFrameBlockBytes);

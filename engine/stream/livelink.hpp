@@ -12,6 +12,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <istream>
+#include <ostream>
 #include <span>
 #include <string>
 #include <string_view>
@@ -52,6 +54,14 @@ struct LiveLinkPacket {
 /// length past the end, a frame block cut short or followed by extra bytes, a curve count other
 /// than 61, a rate with denominator 0, a curve that is NaN or infinite.
 LiveLinkPacket decodeLiveLink(std::span<const std::uint8_t> datagram);
+
+/// A recording of Live Link datagrams as they arrived (`serve livelink://... --record FILE`, or
+/// made by tools/make_livelink_session.py): this line, then one record a datagram,
+///   f64 seconds since the recording's start (IEEE-754 bits, big-endian) | u32 length | datagram
+/// every field big-endian like the datagrams themselves.
+inline constexpr std::string_view kLiveLinkRecordingMagic = "facsimile live link recording 1\n";
+/// Appends one record.
+void writeLiveLinkRecord(std::ostream& out, double seconds, std::span<const std::uint8_t> datagram);
 
 /// The datagram for `frame`: a face packet, or with `face` false the header-only "no face" one.
 /// For test senders and recordings of the project's own making.

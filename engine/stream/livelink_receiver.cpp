@@ -2,7 +2,10 @@
 
 #include <array>
 #include <asio.hpp>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <fstream>
 #include <optional>
 
 #include "stream/livelink.hpp"
@@ -34,6 +37,14 @@ struct LiveLinkReceiver::Impl {
 
     void take(std::size_t bytes) {
         ++owner.counters_.received;
+        if (recording) {
+            const auto now = std::chrono::steady_clock::now();
+            if (!first_datagram) first_datagram = now;
+            writeLiveLinkRecord(*recording,
+                                std::chrono::duration<double>(now - *first_datagram).count(),
+                                std::span<const std::uint8_t>(buffer.data(), bytes));
+            recording->flush();  // a recording is worth what reached the disk when serve ends
+        }
         const std::string from = formatHostPort(sender.address().to_string(), sender.port());
         const LiveLinkPacket packet =
             decodeLiveLink(std::span<const std::uint8_t>(buffer.data(), bytes));
@@ -89,6 +100,8 @@ struct LiveLinkReceiver::Impl {
     bool holding = false;
     std::string last_sender;
     std::optional<std::chrono::steady_clock::time_point> first_face;
+    std::unique_ptr<std::ofstream> recording;  ///< set before start(); then the receiving thread's
+    std::optional<std::chrono::steady_clock::time_point> first_datagram;
 
     std::thread thread;
     std::atomic<int> bound_port{0};
@@ -104,6 +117,16 @@ LiveLinkReceiver::LiveLinkReceiver(HostPort listen, ArkitMapping mapping, Calibr
 
 LiveLinkReceiver::~LiveLinkReceiver() {
     stop();
+}
+
+void LiveLinkReceiver::recordTo(const std::filesystem::path& path) {
+    auto file = std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc);
+    if (!*file)
+        throw SourceError("--record " + path.string() +
+                          ": cannot create it: " + std::strerror(errno));
+    file->write(kLiveLinkRecordingMagic.data(),
+                static_cast<std::streamsize>(kLiveLinkRecordingMagic.size()));
+    impl_->recording = std::move(file);
 }
 
 void LiveLinkReceiver::start() {

@@ -5,6 +5,7 @@
 // and receiving goes on. Frame times are arrival times: the phone's frame numbers restart with
 // the app and do not say when a frame reached us.
 
+#include <filesystem>
 #include <memory>
 #include <thread>
 
@@ -19,6 +20,10 @@ class LiveLinkReceiver final : public TrackerReceiver {
     /// `listen`: the UDP address (port 0 takes a free one, see port()).
     LiveLinkReceiver(HostPort listen, ArkitMapping mapping, CalibratedFilter filter, IngestLog log);
     ~LiveLinkReceiver() override;
+
+    /// Before start(): also write every datagram as it arrives to a Live Link recording
+    /// (livelink.hpp) at `path`. Throws SourceError when the file cannot be created.
+    void recordTo(const std::filesystem::path& path);
 
     void start() override;
     void stop() override;

@@ -3,13 +3,17 @@
 // and a UDP sender on loopback feeding `serve` through LiveLinkReceiver.
 
 #include <doctest/doctest.h>
+#include <unistd.h>
 
 #include <asio.hpp>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -17,6 +21,7 @@
 #include "stream/arkit_mapping.hpp"
 #include "stream/livelink.hpp"
 #include "stream/livelink_receiver.hpp"
+#include "stream/livelink_recording.hpp"
 
 using namespace net_fixture;
 using namespace facsimile;
@@ -320,4 +325,82 @@ TEST_CASE("live link: a port already taken is a clear error") {
     CHECK_THROWS_WITH_AS(second.start(),
                          doctest::Contains("cannot listen for Live Link Face on udp 127.0.0.1:"),
                          stream::SourceError);
+}
+
+TEST_CASE("live link recording: faces at their times, no face held, bad datagrams skipped") {
+    stream::LiveLinkFrame frame = sampleFrame();
+    std::ostringstream out;
+    out << stream::kLiveLinkRecordingMagic;
+    frame.curves[curveIndex("jawOpen")] = 0.3f;
+    stream::writeLiveLinkRecord(out, 10.0, stream::encodeLiveLink(frame, false));
+    stream::writeLiveLinkRecord(out, 10.5, stream::encodeLiveLink(frame));
+    stream::writeLiveLinkRecord(out, 10.6, std::vector<std::uint8_t>{5, 0});
+    frame.curves[curveIndex("jawOpen")] = 0.6f;
+    stream::writeLiveLinkRecord(out, 10.75, stream::encodeLiveLink(frame));
+    const std::string bytes = out.str();
+    // The record layout: f64 seconds big-endian, u32 length, the datagram.
+    const std::size_t first = stream::kLiveLinkRecordingMagic.size();
+    CHECK(static_cast<unsigned char>(bytes[first]) == 0x40);  // 10.0 = 0x4024000000000000
+    CHECK(static_cast<unsigned char>(bytes[first + 1]) == 0x24);
+    CHECK(bytes[first + 11] == static_cast<char>(stream::encodeLiveLink(frame, false).size()));
+
+    std::istringstream in(bytes);
+    stream::CalibratedFilter filter;
+    ServerLog log;
+    const stream::StreamSource source = stream::parseLiveLinkRecording(
+        in, "take.llrec", stream::ArkitMapping::loadShipped(), filter, log.sink());
+    REQUIRE(source.frames.size() == 2);
+    CHECK(source.frames[0].packet == "{26:0.3}");
+    CHECK(source.frames[0].seconds == 0.0);
+    CHECK(source.frames[1].packet == "{26C}");
+    CHECK(source.frames[1].seconds == doctest::Approx(0.25));
+    CHECK(source.neutral_frames == 1);
+    CHECK(log.contains("take.llrec: record 3: datagram skipped: packet version 5, not 6"));
+
+    auto problem = [&](const std::string& text) {
+        std::istringstream input(text);
+        try {
+            stream::parseLiveLinkRecording(input, "r", stream::ArkitMapping::loadShipped(), filter,
+                                           {});
+        } catch (const stream::SourceError& error) {
+            return std::string(error.what());
+        }
+        return std::string("accepted");
+    };
+    CHECK(problem("hello").find("r: not a Live Link recording") == 0);
+    CHECK(problem(bytes.substr(0, bytes.size() - 3)) == "r: record 4: cut short");
+    CHECK(problem(bytes.substr(0, first + 5)) == "r: record 1 is cut short");
+    std::ostringstream backwards;
+    backwards << stream::kLiveLinkRecordingMagic;
+    stream::writeLiveLinkRecord(backwards, 2.0, stream::encodeLiveLink(frame));
+    stream::writeLiveLinkRecord(backwards, 1.0, stream::encodeLiveLink(frame));
+    CHECK(problem(backwards.str()) == "r: record 2: its time is not finite or goes back");
+    CHECK(problem(std::string(stream::kLiveLinkRecordingMagic)) == "r: no face in the recording");
+}
+
+TEST_CASE("live link: --record writes every datagram as it arrives, to be served again") {
+    const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                       ("facsimile-test-" + std::to_string(::getpid()) + ".llrec");
+    {
+        stream::LiveLinkReceiver receiver({"127.0.0.1", 0}, stream::ArkitMapping::loadShipped(),
+                                          stream::CalibratedFilter(), {});
+        receiver.recordTo(path);
+        receiver.start();
+        PhoneSender phone(receiver.port());
+        stream::LiveLinkFrame frame = sampleFrame();
+        frame.curves[curveIndex("cheekPuff")] = 1.0f;
+        phone.send(stream::encodeLiveLink(frame));
+        phone.send({9});
+        phone.send(stream::encodeLiveLink(frame, false));
+        REQUIRE(eventually([&] { return receiver.counters().received == 3; }));
+        receiver.stop();
+    }
+    std::ifstream file(path, std::ios::binary);
+    stream::CalibratedFilter filter;
+    const stream::StreamSource source = stream::parseLiveLinkRecording(
+        file, path.string(), stream::ArkitMapping::loadShipped(), filter, {});
+    REQUIRE(source.frames.size() == 1);
+    CHECK(source.frames[0].packet == "{34}");
+    CHECK(source.neutral_frames == 1);
+    std::filesystem::remove(path);
 }
