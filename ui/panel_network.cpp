@@ -55,7 +55,10 @@ void NetworkPanel::drawSettings(SuiteState& state) {
                                      sizeof demo_source_))
             session_.demo_source = demo_source_;
         if (ImGui::IsItemHovered())
-            ImGui::SetTooltip("A script (one expression a line) or an OpenFace 2.x CSV to serve");
+            ImGui::SetTooltip(
+                "A script (one expression a line), an OpenFace 2.x CSV, a tracker's recording "
+                "(MediaPipe .jsonl, Live Link), or a live tracker: livelink://0.0.0.0:11111, "
+                "facsvatar://127.0.0.1:5571");
     } else {
         // The key-frame source by URL scheme, from the registry: tcp is the paper's protocol.
         ImGui::SameLine();

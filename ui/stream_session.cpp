@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <set>
 
+#include "stream/ingest_source.hpp"
 #include "stream/source.hpp"
 #include "ui/suite_state.hpp"
 
@@ -121,10 +123,11 @@ StreamSession::~StreamSession() {
 }
 
 void StreamSession::retire(std::unique_ptr<stream::Player> player,
-                           std::unique_ptr<stream::Server> server) {
+                           std::unique_ptr<stream::Server> server,
+                           std::unique_ptr<stream::TrackerReceiver> receiver) {
     if (player) player->requestStop();
-    if (!player && !server) return;
-    retiring_.push_back({std::move(player), std::move(server)});
+    if (!player && !server && !receiver) return;
+    retiring_.push_back({std::move(player), std::move(server), std::move(receiver)});
     reap();
 }
 
@@ -138,6 +141,8 @@ void StreamSession::reap() {
         retired.player.reset();  // its thread has ended: no wait
         // The demo server's thread only closes sockets by now: it ends at once.
         if (retired.server) retired.server->stop();
+        // A tracker's receiving thread wakes within its stop check (50 ms at most).
+        if (retired.receiver) retired.receiver->stop();
         return true;
     });
 }
@@ -152,9 +157,29 @@ bool StreamSession::start(SuiteState& state) {
         stream::PlayerSettings player_settings = settings;
         if (encoding.mode != stream::StreamMode::Full) player_settings.extensions = {encoding.mode};
         if (use_demo_server) {
-            stream::StreamSource source =
-                demo_source.empty() ? stream::basicExpressionsSource(state.data.expressions)
-                                    : stream::loadSource(demo_source, &state.data.expressions);
+            // Any source `serve` takes (a script, a CSV, a tracker's recording or live feed), but
+            // standard input, which the suite does not read.
+            if (demo_source == "-")
+                throw stream::SourceError(
+                    "the suite does not read standard input: give the demo server a file or a "
+                    "livelink:// or facsvatar:// address");
+            stream::OpenedSource opened;
+            if (demo_source.empty()) {
+                opened.source = std::make_shared<stream::RecordedSource>(
+                    stream::basicExpressionsSource(state.data.expressions));
+            } else {
+                stream::IngestOptions ingest;
+                ingest.names = &state.data.expressions;
+                const facs::AuLibrary& library = state.library;
+                ingest.calibrated = [&library] {
+                    std::set<int> aus;
+                    for (const facs::AuEntry* entry : library.list())
+                        if (!entry->key.isCombination()) aus.insert(entry->key.au());
+                    return std::optional<std::set<int>>(std::move(aus));
+                };
+                opened = stream::openSource(demo_source, ingest, {});
+            }
+            demo_receiver_ = std::move(opened.receiver);
             stream::ServerSettings server_settings;
             server_settings.host = "127.0.0.1";
             server_settings.port = 0;  // any free port: several suites may run at once
@@ -162,9 +187,9 @@ bool StreamSession::start(SuiteState& state) {
             server_settings.encoding = encoding;
             // The extensions time their frames: an untimed script is paced at one packet per
             // Player Speed, the pace the paper's player shows it at.
-            if (encoding.mode != stream::StreamMode::Full && !source.timed)
+            if (encoding.mode != stream::StreamMode::Full && !opened.source->timed())
                 server_settings.rate_hz = 1000.0 / settings.speed_ms;
-            demo_ = std::make_unique<stream::Server>(std::move(source), server_settings);
+            demo_ = std::make_unique<stream::Server>(opened.source, server_settings);
             demo_->start();
             player_settings.scheme = "tcp";  // the demo server speaks the paper's protocol
             player_settings.host = "127.0.0.1";
@@ -182,7 +207,7 @@ bool StreamSession::start(SuiteState& state) {
     } catch (const std::exception& e) {
         state.setStatus(startFailure("start", e), true);
     }
-    retire(std::move(player_), std::move(demo_));
+    retire(std::move(player_), std::move(demo_), std::move(demo_receiver_));
     return false;
 }
 
@@ -245,7 +270,7 @@ bool StreamSession::reconnect(SuiteState& state) {
 
 void StreamSession::stop() {
     if (player_) player_->requestStop();
-    retire(std::move(player_), std::move(demo_));
+    retire(std::move(player_), std::move(demo_), std::move(demo_receiver_));
     clock_.setPaused(false);
 }
 

@@ -22,6 +22,7 @@
 #include "stream/encoding.hpp"
 #include "stream/player.hpp"
 #include "stream/server.hpp"
+#include "stream/tracker_receiver.hpp"
 #include "ui/settings.hpp"
 
 namespace facsimile::ui {
@@ -123,12 +124,15 @@ class StreamSession {
     struct Retired {
         std::unique_ptr<stream::Player> player;
         std::unique_ptr<stream::Server> server;
+        std::unique_ptr<stream::TrackerReceiver> receiver;  ///< a live demo source, after it
     };
-    void retire(std::unique_ptr<stream::Player> player, std::unique_ptr<stream::Server> server);
+    void retire(std::unique_ptr<stream::Player> player, std::unique_ptr<stream::Server> server,
+                std::unique_ptr<stream::TrackerReceiver> receiver = nullptr);
     void reap();
 
     PausableClock clock_;
     std::unique_ptr<stream::Server> demo_;
+    std::unique_ptr<stream::TrackerReceiver> demo_receiver_;  ///< feeding demo_ from a tracker
     std::unique_ptr<stream::Player> player_;
     std::vector<Retired> retiring_;
     /// The player's published state, brought up to date each frame with Player::refresh.

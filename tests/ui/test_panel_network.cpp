@@ -3,7 +3,10 @@
 
 #include <doctest/doctest.h>
 
+#include <asio.hpp>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <string>
@@ -11,6 +14,8 @@
 
 #include "face/face_model.hpp"
 #include "shipped_face.hpp"
+#include "stream/livelink.hpp"
+#include "stream/mediapipe.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
 #include "ui/imgui_harness.hpp"
@@ -240,4 +245,66 @@ TEST_CASE("STOP, START and RECONNECT retire the player without waiting for its t
         return s.connection == ConnectionState::Streaming;
     }));
     session.stop();
+}
+
+TEST_CASE("the demo server streams a live Live Link phone, and a MediaPipe recording") {
+    ui::SuiteState state(shippedFace(), facs::ShippedData::load());
+    // A free UDP port for the demo's Live Link receiver.
+    asio::io_context io;
+    std::uint16_t port = 0;
+    {
+        asio::ip::udp::socket probe(
+            io, asio::ip::udp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
+        port = probe.local_endpoint().port();
+    }
+    ui::StreamSession session;
+    session.settings.speed_ms = 1;
+    session.demo_source = "livelink://127.0.0.1:" + std::to_string(port);
+    REQUIRE(session.start(state));
+    asio::ip::udp::socket phone(io, asio::ip::udp::endpoint(asio::ip::udp::v4(), 0));
+    stream::LiveLinkFrame frame;
+    frame.device_id = "test phone";
+    frame.curves[23] = 0.9f;  // mouthSmileLeft
+    frame.curves[24] = 0.9f;  // mouthSmileRight
+    const std::vector<std::uint8_t> datagram = stream::encodeLiveLink(frame);
+    // The player connects to the demo server some time after start: the phone keeps sending.
+    REQUIRE(updateUntil(session, state, [&](const stream::PlayerSnapshot& s) {
+        phone.send_to(asio::buffer(datagram),
+                      asio::ip::udp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+        return s.counters.packets_played >= 1;
+    }));
+    CHECK(session.snapshot().counters.errors == 0);
+    session.stop();
+
+    // A recording of MediaPipe blendshape lines, timed by its timestamps.
+    const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                       ("facsimile-ui-test-" + std::to_string(port) + ".jsonl");
+    {
+        std::ofstream file(path);
+        for (int i = 0; i < 3; ++i) {
+            file << "{\"timestamp_ms\": " << 40 * i << ", \"face_blendshapes\": [[";
+            for (std::size_t c = 0; c < stream::mediaPipeBlendshapeNames().size(); ++c)
+                file << (c ? "," : "") << "{\"category_name\": \""
+                     << stream::mediaPipeBlendshapeNames()[c]
+                     << "\", \"score\": " << (c == 25 ? 0.2 * (i + 1) : 0.0) << "}";
+            file << "]]}\n";
+        }
+    }
+    ui::StreamSession recorded;
+    recorded.settings.speed_ms = 1;
+    recorded.demo_loop = false;
+    recorded.demo_source = path.string();
+    REQUIRE(recorded.start(state));
+    REQUIRE(updateUntil(recorded, state, [](const stream::PlayerSnapshot& s) {
+        return s.connection == ConnectionState::Ended && s.finished;
+    }));
+    CHECK(recorded.snapshot().counters.packets_played == 3);
+    recorded.stop();
+    std::filesystem::remove(path);
+
+    // Standard input is for `serve -`, not for the suite.
+    ui::StreamSession stdin_session;
+    stdin_session.demo_source = "-";
+    CHECK_FALSE(stdin_session.start(state));
+    CHECK(state.status.find("does not read standard input") != std::string::npos);
 }
