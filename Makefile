@@ -80,8 +80,8 @@ $(TSAN_DIR)/CMakeCache.txt: Makefile
 
 test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	cmake --build $(TSAN_DIR) --target test_stream test_ui -j $(JOBS)
-	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_stream
-	TSAN_OPTIONS="halt_on_error=1" $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
+	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp" $(TSAN_DIR)/tests/test_stream
+	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp" $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
 
 # The .deb (CPack, cmake/install.cmake) from a Release build of the program alone, warnings as
 # errors: `make test` runs it too, so an -O3-only warning cannot come back unseen.

@@ -37,7 +37,7 @@ void FacsvatarPublisher::start() {
         throw SourceError("--facsvatar-out " + settings_.endpoint + ": " + error.what());
     }
     if (auto live = std::dynamic_pointer_cast<LiveFeed>(source_))
-        listener_ = live->addListener([this] { wake(); });
+        listener_ = live->addListener([signal = signal_] { signal->wake(); });
     thread_ = std::thread([this] { run(); });
 }
 
@@ -48,20 +48,20 @@ void FacsvatarPublisher::stop() {
         if (auto live = std::dynamic_pointer_cast<LiveFeed>(source_))
             live->removeListener(*listener_);
     {
-        std::lock_guard lock(mutex_);
-        stopping_ = true;
+        std::lock_guard lock(signal_->mutex);
+        signal_->stopping = true;
     }
-    wakeup_.notify_all();
+    signal_->wakeup.notify_all();
     if (thread_.joinable()) thread_.join();
     impl_->socket.close();
 }
 
-void FacsvatarPublisher::wake() {
+void FacsvatarPublisher::Signal::wake() {
     {
-        std::lock_guard lock(mutex_);
-        woken_ = true;
+        std::lock_guard lock(mutex);
+        woken = true;
     }
-    wakeup_.notify_all();
+    wakeup.notify_all();
 }
 
 void FacsvatarPublisher::run() {
@@ -108,10 +108,11 @@ void FacsvatarPublisher::run() {
             return;
         }
         if (status == FrameCursor::Status::NotYet) {
-            std::unique_lock lock(mutex_);
-            wakeup_.wait(lock, [this] { return stopping_ || woken_; });
-            if (stopping_) return;
-            woken_ = false;
+            Signal& signal = *signal_;
+            std::unique_lock lock(signal.mutex);
+            signal.wakeup.wait(lock, [&signal] { return signal.stopping || signal.woken; });
+            if (signal.stopping) return;
+            signal.woken = false;
             continue;
         }
         // Due at its time in the stream: the rate's, or the source's from its first frame.
@@ -127,8 +128,9 @@ void FacsvatarPublisher::run() {
         const auto due = start + std::chrono::duration_cast<Clock::duration>(
                                      std::chrono::duration<double>(seconds));
         {
-            std::unique_lock lock(mutex_);
-            if (wakeup_.wait_until(lock, due, [this] { return stopping_; })) return;
+            Signal& signal = *signal_;
+            std::unique_lock lock(signal.mutex);
+            if (signal.wakeup.wait_until(lock, due, [&signal] { return signal.stopping; })) return;
         }
         facs::Expression expression;
         try {

@@ -51,8 +51,16 @@ class FacsvatarPublisher {
 
   private:
     struct Impl;
+    /// What wakes the publishing thread; shared with the feed's listener, which may still be
+    /// running on the receiver's thread while the publisher goes away.
+    struct Signal {
+        std::mutex mutex;  ///< guards the flags below, with wakeup
+        std::condition_variable wakeup;
+        bool stopping = false;
+        bool woken = false;
+        void wake();
+    };
     void run();
-    void wake();
 
     std::shared_ptr<FrameSource> source_;
     const FacsvatarOutSettings settings_;
@@ -60,10 +68,7 @@ class FacsvatarPublisher {
     std::unique_ptr<Impl> impl_;
     std::optional<std::uint64_t> listener_;
 
-    std::mutex mutex_;  ///< guards stopping_ and woken_, with wakeup_
-    std::condition_variable wakeup_;
-    bool stopping_ = false;
-    bool woken_ = false;
+    const std::shared_ptr<Signal> signal_ = std::make_shared<Signal>();
 
     std::atomic<std::uint64_t> sent_{0};
     std::atomic<bool> ended_{false};

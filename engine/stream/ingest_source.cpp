@@ -49,6 +49,16 @@ HostPort parseListenAddress(std::string_view text, std::string_view rest,
     }
 }
 
+/// A live source: its receiver started, its feed what the server reads.
+OpenedSource started(std::unique_ptr<TrackerReceiver> receiver) {
+    receiver->start();
+    OpenedSource opened;
+    opened.source = receiver->feed();
+    opened.summary = receiver->describe() + ", live";
+    opened.receiver = std::move(receiver);
+    return opened;
+}
+
 CalibratedFilter trackerFilter(const IngestOptions& options) {
     return CalibratedFilter(options.calibrated ? options.calibrated() : std::nullopt);
 }
@@ -69,11 +79,7 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
                 parseListenAddress(text, rest, "0.0.0.0", kLiveLinkDefaultPort),
                 loadMapping(options), trackerFilter(options), std::move(log));
             if (!options.record.empty()) receiver->recordTo(options.record);
-            receiver->start();
-            opened.source = receiver->feed();
-            opened.summary = receiver->describe() + ", live";
-            opened.receiver = std::move(receiver);
-            return opened;
+            return started(std::move(receiver));
         }
         if (scheme == "facsvatar") {
             // facsvatar://HOST:PORT[/TOPIC]
@@ -85,11 +91,7 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
             auto receiver = std::make_unique<FacsvatarReceiver>(
                 "tcp://" + formatHostPort(address.host, address.port), topic,
                 trackerFilter(options), std::move(log));
-            receiver->start();
-            opened.source = receiver->feed();
-            opened.summary = receiver->describe() + ", live";
-            opened.receiver = std::move(receiver);
-            return opened;
+            return started(std::move(receiver));
         }
         throw SourceError("'" + std::string(text) + "': unknown source scheme '" +
                           std::string(scheme) + "' (known: livelink, facsvatar)");
@@ -97,11 +99,7 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
     if (text == "-") {
         auto receiver = std::make_unique<MediaPipeReceiver>(0, "stdin", loadMapping(options),
                                                             trackerFilter(options), std::move(log));
-        receiver->start();
-        opened.source = receiver->feed();
-        opened.summary = receiver->describe() + ", live";
-        opened.receiver = std::move(receiver);
-        return opened;
+        return started(std::move(receiver));
     }
     StreamSource recording =
         loadRecording(std::filesystem::path(std::string(text)), options, log, &opened.summary);

@@ -119,6 +119,18 @@ inline std::unique_ptr<facsimile::stream::Server> startServer(
     return server;
 }
 
+/// A started server on a free loopback port serving a live source (a tracker's feed).
+inline std::unique_ptr<facsimile::stream::Server> startLiveServer(
+    std::shared_ptr<facsimile::stream::FrameSource> source, ServerLog& log,
+    facsimile::stream::ServerSettings settings = {}) {
+    settings.host = "127.0.0.1";
+    settings.port = 0;
+    auto server =
+        std::make_unique<facsimile::stream::Server>(std::move(source), settings, log.sink());
+    server->start();
+    return server;
+}
+
 inline std::optional<facsimile::stream::ClientStatus> clientStatus(
     const facsimile::stream::Server& server, std::uint64_t id) {
     for (const facsimile::stream::ClientStatus& status : server.clients())

@@ -106,11 +106,8 @@ TEST_CASE("facsvatar in: a bridge of our own publishes; serve streams what the s
     stream::FacsvatarReceiver receiver(endpoint, "openface", stream::CalibratedFilter(),
                                        log.sink());
     receiver.start();
-    stream::ServerSettings settings;
-    settings.host = "127.0.0.1";
-    settings.port = 0;
-    stream::Server server(receiver.feed(), settings, log.sink());
-    server.start();
+    auto server_owner = startLiveServer(receiver.feed(), log);
+    stream::Server& server = *server_owner;
     auto peer = RawPeer::connect(server.port());
     REQUIRE(eventually([&] { return receiver.feed()->cursorsOpened() == 1; }));
     // A subscription takes effect some time after connecting: repeat the first message until

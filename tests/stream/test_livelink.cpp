@@ -259,11 +259,8 @@ TEST_CASE("live link: a phone on loopback drives serve; no face holds, bad datag
                                       log.sink());
     receiver.start();
     REQUIRE(receiver.port() > 0);
-    stream::ServerSettings settings;
-    settings.host = "127.0.0.1";
-    settings.port = 0;
-    stream::Server server(receiver.feed(), settings, log.sink());
-    server.start();
+    auto server_owner = startLiveServer(receiver.feed(), log);
+    stream::Server& server = *server_owner;
     auto peer = RawPeer::connect(server.port());
     REQUIRE(eventually([&] { return clientStatus(server, 1).has_value(); }));
 

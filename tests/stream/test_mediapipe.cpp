@@ -156,11 +156,9 @@ TEST_CASE(
                                        stream::CalibratedFilter(), log.sink());
     receiver.start();
     stream::ServerSettings settings;
-    settings.host = "127.0.0.1";
-    settings.port = 0;
     settings.window = 8;
-    stream::Server server(receiver.feed(), settings, log.sink());
-    server.start();
+    auto server_owner = startLiveServer(receiver.feed(), log, settings);
+    stream::Server& server = *server_owner;
     auto peer = RawPeer::connect(server.port());
     REQUIRE(eventually([&] { return receiver.feed()->cursorsOpened() == 1; }));
 
