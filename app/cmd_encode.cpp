@@ -43,6 +43,7 @@ struct EncodeArguments {
     double overhead = kDefaultOverheadBytes;
     std::string expressions;
     bool json = false;
+    OpenFaceArguments openface;
 };
 
 std::vector<double> parseTolerances(const std::string& text) {
@@ -165,6 +166,7 @@ void runEncode(const EncodeArguments& args) {
     try {
         stream::IngestOptions ingest;
         ingest.names = names ? &*names : nullptr;
+        ingest.openface = args.openface.options();
         ingest.calibrated = [] { return std::optional<std::set<int>>(calibratedAus("")); };
         source = stream::loadRecording(args.source, ingest, [](const std::string& line) {
             std::fprintf(stderr, "%s\n", line.c_str());
@@ -244,6 +246,7 @@ void addEncodeCommand(CLI::App& app) {
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
     command->add_flag("--json", args->json, "print the report as JSON");
+    addOpenFaceOptions(*command, args->openface);
     command->callback([args, rate] {
         args->rate_given = rate->count() > 0;
         runEncode(*args);

@@ -39,7 +39,9 @@ struct ServeArguments {
     std::string mapping;  ///< trackers: the ARKit mapping file (default: the shipped one)
     std::string library;  ///< trackers: the AU library whose AUs are kept (default: shipped)
     stream::FacsvatarOutSettings facsvatar_out;  ///< endpoint empty: not published
-    std::string record;  ///< livelink://: also record the datagrams to this file
+    std::string record;   ///< livelink://: also record the datagrams to this file
+    bool follow = false;  ///< SOURCE is an OpenFace CSV still being written
+    OpenFaceArguments openface;
 };
 
 std::string pacing(const stream::FrameSource& source, const stream::ServerSettings& settings) {
@@ -88,7 +90,9 @@ void runServe(ServeArguments& args) {
     stream::IngestOptions ingest;
     ingest.names = names ? &*names : nullptr;
     ingest.mapping = args.mapping;
+    ingest.openface = args.openface.options();
     ingest.record = args.record;
+    ingest.follow = args.follow;
     ingest.calibrated = [&args] {
         return std::optional<std::set<int>>(calibratedAus(args.library));
     };
@@ -159,6 +163,9 @@ void addServeCommand(CLI::App& app) {
     command->add_option("--mapping", args->mapping,
                         "trackers: the ARKit-to-FACS mapping (default: the shipped "
                         "mappings/arkit_to_facs.json)");
+    command->add_flag("--follow", args->follow,
+                      "SOURCE is an OpenFace CSV that FeatureExtraction is still writing: serve "
+                      "its rows as they come, until OpenFace rewrites it at the end of its run");
     command->add_option("--record", args->record,
                         "livelink:// only: also record every datagram as it arrives, to serve "
                         "or encode later as a file");
@@ -197,6 +204,7 @@ void addServeCommand(CLI::App& app) {
         ->capture_default_str();
     command->add_option("--expressions", args->expressions,
                         "named expressions for scripts (default: the shipped expressions.json)");
+    addOpenFaceOptions(*command, args->openface);
     command
         ->add_option("--mode", args->mode,
                      "full (the paper's packets), or the extension changes or keyframes for "

@@ -14,6 +14,7 @@
 #include "stream/livelink_recording.hpp"
 #include "stream/mediapipe.hpp"
 #include "stream/mediapipe_receiver.hpp"
+#include "stream/openface_follower.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::stream {
@@ -69,6 +70,13 @@ OpenedSource openSource(std::string_view text, const IngestOptions& options, Ing
     if (!options.record.empty() && !text.starts_with("livelink://"))
         throw SourceError("--record " + options.record.string() +
                           ": only a livelink:// source can be recorded");
+    if (options.follow) {
+        if (text == "-" || text.find(kSchemeSeparator) != std::string_view::npos)
+            throw SourceError("--follow " + std::string(text) +
+                              ": --follow takes an OpenFace CSV file that is being written");
+        return started(std::make_unique<OpenFaceFollower>(std::filesystem::path(std::string(text)),
+                                                          options.openface, std::move(log)));
+    }
     OpenedSource opened;
     if (const std::size_t separator = text.find(kSchemeSeparator);
         separator != std::string_view::npos) {
@@ -119,7 +127,7 @@ StreamSource loadRecording(const std::filesystem::path& path, const IngestOption
     file.seekg(0);
     const bool jsonl = path.extension() == ".jsonl";
     if (!jsonl && !isLiveLinkRecording(start)) {
-        StreamSource recording = loadSource(path, options.names);
+        StreamSource recording = loadSource(path, options.names, options.openface);
         if (summary) *summary = recording.describe();
         return recording;
     }

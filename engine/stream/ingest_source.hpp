@@ -7,6 +7,7 @@
 //                              a FACSvatar stream over ZeroMQ (facsvatar_receiver.hpp); HOST
 //                              defaults to 127.0.0.1, PORT to 5571 (its bridge's AU output)
 //   FILE.jsonl                 a recording of MediaPipe Face Landmarker blendshapes
+//   --follow FILE.csv          an OpenFace CSV still being written (openface_follower.hpp)
 //   FILE (a Live Link recording, recognised by its first line: livelink_recording.hpp)
 //   -                          the same, live, one line at a time on standard input
 //   FILE                       a script or an OpenFace CSV (source.hpp)
@@ -42,6 +43,10 @@ struct IngestOptions {
     std::function<std::optional<std::set<int>>()> calibrated;
     /// Named expressions for scripts (may be null).
     const facs::ExpressionSet* names = nullptr;
+    /// How OpenFace CSVs are read (head pose, gaze, baseline).
+    OpenFaceOptions openface;
+    /// A file: follow an OpenFace CSV still being written (openface_follower.hpp).
+    bool follow = false;
     /// livelink:// only: also record every datagram to this file; empty: none.
     std::filesystem::path record;
 };

@@ -155,7 +155,7 @@ TEST_CASE("facsvatar out: a live feed is published in FACSvatar's format to a br
     // frames until one arrives.
     std::vector<zmq::message_t> parts;
     REQUIRE(eventually([&] {
-        feed->push("{12:0.5,L61}", 0.0);
+        feed->push("{12:0.5,61}", 0.0);
         parts.clear();
         return zmq::recv_multipart(bridge, std::back_inserter(parts), zmq::recv_flags::dontwait)
             .has_value();

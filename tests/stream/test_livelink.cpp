@@ -221,7 +221,7 @@ TEST_CASE("arkit mapping: a bad mapping file is refused naming the row and the f
 
 TEST_CASE("calibrated filter: AUs the library lacks are dropped, and reported once each") {
     stream::CalibratedFilter filter(std::set<int>{12, 26});
-    facs::Expression expression = facs::parseExpression("{12,26:0.5,51,L61}");
+    facs::Expression expression = facs::parseExpression("{12,26:0.5,51,61}");
     CHECK(filter.apply(expression) == std::vector<int>{51, 61});
     CHECK(facs::formatPacket(expression) == "{12,26:0.5}");
     expression = facs::parseExpression("{51A,52}");
