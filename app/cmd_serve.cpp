@@ -8,14 +8,20 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "arguments.hpp"
 #include "commands.hpp"
 #include "face/data_paths.hpp"
+#include "face/rig.hpp"
+#include "facs/channel_set.hpp"
 #include "facs/expressions.hpp"
+#include "facs/library.hpp"
 #include "facs/notation.hpp"
 #include "serving.hpp"
+#include "stream/facsvatar_publisher.hpp"
+#include "stream/ingest_source.hpp"
 #include "stream/nats_publisher.hpp"
 #include "stream/server.hpp"
 #include "stream/source.hpp"
@@ -31,15 +37,22 @@ struct ServeArguments {
     bool rate_given = false;
     std::string publish;  ///< nats://HOST:PORT/SUBJECT, or empty
     double key_interval = 1.0;
+    std::string mapping;  ///< trackers: the ARKit mapping file (default: the shipped one)
+    std::string library;  ///< trackers: the AU library whose AUs are kept (default: shipped)
+    stream::FacsvatarOutSettings facsvatar_out;  ///< endpoint empty: not published
+    std::string record;   ///< livelink://: also record the datagrams to this file
+    bool follow = false;  ///< SOURCE is an OpenFace CSV still being written
     OpenFaceArguments openface;
 };
 
-std::string pacing(const stream::StreamSource& source, const stream::ServerSettings& settings) {
+std::string pacing(const stream::FrameSource& source, const stream::ServerSettings& settings) {
     std::string text;
     if (settings.rate_hz)
         text = "paced at " + std::to_string(*settings.rate_hz) + " packets/s";
-    else if (source.timed)
+    else if (source.timed() && source.frameCount())
         text = "paced by the CSV timestamps";
+    else if (source.timed())
+        text = "as frames arrive";
     else
         text = "as fast as flow control allows";
     text += ", window " + std::to_string(settings.window) + ", at most " +
@@ -63,14 +76,6 @@ void runServe(ServeArguments& args) {
     if (args.rate_given) args.server.settings.rate_hz = args.rate_hz;
     applyServerOptions(args.server);
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
-    stream::StreamSource source;
-    try {
-        source =
-            stream::loadSource(args.source, names ? &*names : nullptr, args.openface.options());
-    } catch (const stream::SourceError& error) {
-        throw CommandError(error.what());
-    }
-    const std::string summary = source.describe() + "; " + pacing(source, args.server.settings);
     std::optional<stream::NatsAddress> publish_to;
     if (!args.publish.empty()) {
         try {
@@ -79,18 +84,47 @@ void runServe(ServeArguments& args) {
             throw CommandError(std::string("--publish ") + error.what());
         }
     }
-    // The server and the publisher read the same recording, each through its own cursors.
-    auto shared = std::make_shared<stream::RecordedSource>(std::move(source));
-
-    StopSignals signals;
-
     auto print = [](const std::string& line) {
         std::printf("%s\n", line.c_str());
         std::fflush(stdout);
     };
+    // Blocked before the server thread and a tracker's receiving thread exist, so that they
+    // inherit the mask and only the wait below sees them.
+    StopSignals signals;
+
+    stream::IngestOptions ingest;
+    ingest.names = names ? &*names : nullptr;
+    ingest.mapping = args.mapping;
+    ingest.openface = args.openface.options();
+    ingest.record = args.record;
+    ingest.follow = args.follow;
+    ingest.calibrated = [&args] {
+        return std::optional<std::set<int>>(calibratedAus(args.library));
+    };
+    stream::OpenedSource opened;
     try {
-        // The settings are checked before NATS is reached, the port bound after.
-        stream::Server server(shared, args.server.settings, print);
+        opened = stream::openSource(args.source, ingest, print);
+    } catch (const std::runtime_error& error) {  // SourceError, MappingError, CommandError
+        throw CommandError(error.what());
+    }
+    const std::string summary =
+        opened.summary + "; " + pacing(*opened.source, args.server.settings);
+
+    std::unique_ptr<stream::FacsvatarPublisher> facsvatar;
+    if (!args.facsvatar_out.endpoint.empty()) {
+        args.facsvatar_out.rate_hz = args.server.settings.rate_hz;
+        args.facsvatar_out.loop = args.server.settings.loop;
+        try {
+            facsvatar = std::make_unique<stream::FacsvatarPublisher>(opened.source,
+                                                                     args.facsvatar_out, print);
+        } catch (const stream::SourceError& error) {
+            throw CommandError(error.what());
+        }
+    }
+    try {
+        // The settings are checked before NATS is reached, the port bound after. The server and
+        // the publishers read the same source, each through its own cursors.
+        stream::Server server(opened.source, args.server.settings, print);
         std::unique_ptr<stream::NatsPublisher> publisher;
         if (publish_to) {
             stream::NatsPublisherSettings publishing;
@@ -99,8 +133,8 @@ void runServe(ServeArguments& args) {
             publishing.loop = args.server.settings.loop;
             publishing.key_interval_seconds = args.key_interval;
             try {
-                publisher =
-                    std::make_unique<stream::NatsPublisher>(shared, *publish_to, publishing, print);
+                publisher = std::make_unique<stream::NatsPublisher>(opened.source, *publish_to,
+                                                                    publishing, print);
                 publisher->start();
             } catch (const std::invalid_argument& error) {
                 throw CommandError(std::string("--publish: ") + error.what());
@@ -109,11 +143,20 @@ void runServe(ServeArguments& args) {
             }
         }
         server.start();
+        if (facsvatar) {
+            facsvatar->start();
+            print("publishing to FACSvatar at " + args.facsvatar_out.endpoint + ", topic '" +
+                  args.facsvatar_out.topic + "'");
+        }
         print("serving " + summary);
         print("interrupted (" + signals.wait() + "): stopping");
         server.stop();
+        if (facsvatar) facsvatar->stop();
+        if (opened.receiver) opened.receiver->stop();
     } catch (const stream::ServerError& error) {
         throwServerError(error, "serve");
+    } catch (const stream::SourceError& error) {  // --facsvatar-out refused by ZeroMQ
+        throw CommandError(error.what());
     }
 }
 
@@ -127,10 +170,31 @@ void addServeCommand(CLI::App& app) {
         "CSV); runs until Ctrl-C");
     command
         ->add_option("SOURCE", args->source,
-                     "script (one expression a line: notation or a name; '#' comments) or "
-                     "OpenFace 2.x CSV (recognised by its header)")
+                     "script (one expression a line: notation or a name; '#' comments), "
+                     "OpenFace 2.x CSV (recognised by its header), or a tracker "
+                     "(docs/ingest.md): livelink://[HOST:]PORT, facsvatar://[HOST:]PORT[/TOPIC], "
+                     "FILE.jsonl or - (MediaPipe blendshapes)")
         ->required();
     addServerOptions(*command, args->server, "clients");
+    command->add_option("--mapping", args->mapping,
+                        "trackers: the ARKit-to-FACS mapping (default: the shipped "
+                        "mappings/arkit_to_facs.json)");
+    command->add_flag("--follow", args->follow,
+                      "SOURCE is an OpenFace CSV that FeatureExtraction is still writing: serve "
+                      "its rows as they come, until OpenFace rewrites it at the end of its run");
+    command->add_option("--record", args->record,
+                        "livelink:// only: also record every datagram as it arrives, to serve "
+                        "or encode later as a file");
+    command->add_option("--facsvatar-out", args->facsvatar_out.endpoint,
+                        "also publish the stream in FACSvatar's format to this ZeroMQ endpoint "
+                        "(connecting, as its input modules do: tcp://127.0.0.1:5570)");
+    command
+        ->add_option("--facsvatar-topic", args->facsvatar_out.topic,
+                     "--facsvatar-out: the topic of each message")
+        ->capture_default_str();
+    command->add_option("--library", args->library,
+                        "trackers: keep only the AUs this AU library calibrates (default: the "
+                        "shipped au_library.json)");
     command->add_flag("--loop", args->server.settings.loop,
                       "start the source again at its end instead of ending the transmission");
     auto* rate =

@@ -23,7 +23,8 @@ facsimile_precompile(facsimile_facs nlohmann/json.hpp)
 # Through pkg-config: bookworm's CMake config names a static library the package does not ship.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NATS REQUIRED IMPORTED_TARGET libnats)
-facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads PkgConfig::NATS)
+facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads PkgConfig::NATS
+                PkgConfig::ZMQ)
 target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
 # An atomic of a small struct (the server's std::atomic<std::optional<clockid_t>>) is a call into
 # libatomic with clang, inlined by GCC: link libatomic where the compiler needs it.

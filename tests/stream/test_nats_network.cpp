@@ -25,6 +25,7 @@
 using namespace facsimile;
 using namespace net_fixture;
 using nats_fixture::Cluster;
+using stream::ManualClock;
 
 namespace {
 
