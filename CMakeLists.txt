@@ -16,6 +16,13 @@ option(FACSIMILE_WERROR "Treat compiler warnings as errors" OFF)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(FACSIMILE_WERROR)
   add_compile_options(-Werror)
+  # GCC 12's flow-based string warnings report std::string concatenations as out-of-bounds
+  # memcpys once enough is inlined into one function (GCC bugs 105329, 105651); unity batches
+  # make that depend on which files share a batch, so a new file elsewhere can trip them. They
+  # stay warnings, printed, but do not fail the team's builds.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-error=stringop-overflow -Wno-error=array-bounds -Wno-error=restrict)
+  endif()
 endif()
 
 # FACSIMILE_SANITIZE=thread or address builds everything with that sanitizer (`make test` runs

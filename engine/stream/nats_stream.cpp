@@ -79,9 +79,14 @@ NatsAddress parseNatsAddress(std::string_view text) {
 
 std::string formatNatsAddress(const NatsAddress& address) {
     std::string text(kScheme);
-    for (std::size_t i = 0; i < address.servers.size(); ++i)
-        text += (i ? "," : "") + formatHostPort(address.servers[i].host, address.servers[i].port);
-    return text + "/" + address.subject;
+    // Appended piece by piece (GCC 12 at -O3: a false -Wstringop-overflow on "," + temporary).
+    for (std::size_t i = 0; i < address.servers.size(); ++i) {
+        if (i) text += ',';
+        text += formatHostPort(address.servers[i].host, address.servers[i].port);
+    }
+    text += '/';
+    text += address.subject;
+    return text;
 }
 
 std::vector<std::string> natsServerUrls(const NatsAddress& address) {

@@ -389,11 +389,19 @@ class Session : public std::enable_shared_from_this<Session> {
     }
 
     static std::string offered(const ExtensionPacket& hello) {
-        std::string text;
-        for (StreamMode mode : hello.modes)
-            text += (text.empty() ? "" : ",") + std::string(streamModeName(mode));
-        for (const std::string& name : hello.unknown) text += (text.empty() ? "" : ",") + name;
-        return "{" + text + "}";
+        // Appended piece by piece: GCC 12 at -O3 reports a false -Wstringop-overflow on a
+        // character string put in front of a temporary std::string.
+        std::string text = "{";
+        for (StreamMode mode : hello.modes) {
+            if (text.size() > 1) text += ',';
+            text += streamModeName(mode);
+        }
+        for (const std::string& name : hello.unknown) {
+            if (text.size() > 1) text += ',';
+            text += name;
+        }
+        text += '}';
+        return text;
     }
 
     /// A frame's time for pacing and the extensions: with a rate, its index in the pass over the
