@@ -40,10 +40,11 @@ if(FACSIMILE_SANITIZE)
   if(FACSIMILE_SANITIZE STREQUAL "address")
     set(SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all)
   endif()
-  # -O1 -g1 whatever the build type: the checks and the tests are the same, reports still name
-  # file and line (line tables), and the build takes well under half the time of -O2 -g
+  # -Og -g1 whatever the build type: the checks and the tests are the same, reports still name
+  # file and line (line tables), and most of a sanitizer build's time is the optimiser working
+  # on instrumented code: -Og compiles in about 60% of -O1's time and a third of -O2 -g's
   # (docs/reliability.md, "Compile time").
-  add_compile_options(${SANITIZER_FLAGS} -fno-omit-frame-pointer -O1 -g1)
+  add_compile_options(${SANITIZER_FLAGS} -fno-omit-frame-pointer -Og -g1)
   add_link_options(${SANITIZER_FLAGS})
   if(FACSIMILE_SANITIZE STREQUAL "thread")
     # ThreadSanitizer does not model std::atomic_thread_fence (GCC warns, -Werror fails). asio's

@@ -1,8 +1,11 @@
 # The two commands of the README: `make run` opens the tool suite, `make test` runs every test.
 # Both install what is missing first, then configure and build.
 
+# Release (-O3): the build users get, with the tests, so `make test` runs every test on the
+# optimised program and `make package` packs the same build. For a debugger:
+# `make BUILD_DIR=build-debug BUILD_TYPE=RelWithDebInfo` (or Debug).
 BUILD_DIR ?= build
-BUILD_TYPE ?= RelWithDebInfo
+BUILD_TYPE ?= Release
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 # The team's builds treat warnings as errors; a plain `cmake` configure (a user's, a packager's)
@@ -41,7 +44,7 @@ run: build
 test: build
 	@echo "test: normal tests start at $$(date +%T)"
 	cd $(BUILD_DIR) && xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS)
-	@echo "test: Release build (-O3, the program only) and .deb start at $$(date +%T)"
+	@echo "test: .deb (CPack, from the same Release build) starts at $$(date +%T)"
 	$(MAKE) package
 	@echo "test: ASan+UBSan stage starts at $$(date +%T)"
 	$(MAKE) test-asan
@@ -83,19 +86,12 @@ test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp" $(TSAN_DIR)/tests/test_stream
 	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp" $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
 
-# The .deb (CPack, cmake/install.cmake) from a Release build of the program alone, warnings as
-# errors: `make test` runs it too, so an -O3-only warning cannot come back unseen.
-# Install it with `apt-get install ./$(RELEASE_DIR)/facsimile_VERSION_amd64.deb`.
-RELEASE_DIR ?= build-release
-
-$(RELEASE_DIR)/CMakeCache.txt: Makefile
-	cmake -S . -B $(RELEASE_DIR) -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF $(TEAM_FLAGS)
-	@touch $@
-
-package: deps $(RELEASE_DIR)/CMakeCache.txt
-	cmake --build $(RELEASE_DIR) -j $(JOBS)
-	cd $(RELEASE_DIR) && cpack -G DEB
-	@ls $(RELEASE_DIR)/facsimile_*.deb
+# The .deb (CPack, cmake/install.cmake) from the normal build: Release, warnings as errors, so an
+# -O3-only warning cannot come back unseen (the install rules pack the program, its data and docs,
+# never the tests). Install it with `apt-get install ./$(BUILD_DIR)/facsimile_VERSION_amd64.deb`.
+package: build
+	cd $(BUILD_DIR) && cpack -G DEB
+	@ls $(BUILD_DIR)/facsimile_*.deb
 
 # libFuzzer (clang) over every parser and loader, FUZZ_SECONDS seconds each, in its own build.
 FUZZ_DIR ?= build-fuzz
@@ -117,4 +113,4 @@ format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR) $(TSAN_DIR) $(ASAN_DIR) $(RELEASE_DIR) $(FUZZ_DIR)
+	rm -rf $(BUILD_DIR) $(TSAN_DIR) $(ASAN_DIR) $(FUZZ_DIR)

@@ -1,13 +1,20 @@
 # Compile time (docs/reliability.md, "Compile time"): `make test` compiles the project three times
 # (normal, ASan+UBSan, TSan), so every target is compiled as a unity build (its sources in batches
 # of CMAKE_UNITY_BUILD_BATCH_SIZE, each batch one translation unit: the heavy headers parsed and
-# their inline code generated once per batch instead of once per file), and the heavy third-party
-# headers are precompiled per target (facsimile_precompile below), which is what speeds up an
-# incremental build with FACSIMILE_UNITY_BUILD=OFF.
+# their inline code generated once per batch instead of once per file). The heavy third-party
+# headers are precompiled per target (facsimile_precompile below) only when the unity build is
+# off: a unity batch parses them once anyway, and loading a 100-190 MB precompiled header costs
+# more than parsing them (docs/reliability.md), while an edit-compile cycle of single files gains.
 # Sources of one target share a batch, so names in their anonymous namespaces must differ.
 option(FACSIMILE_UNITY_BUILD "Compile each target's sources in batches (unity build)" ON)
-option(FACSIMILE_PCH "Precompile the heavy third-party headers (doctest, nlohmann-json, asio, CLI11)" ON)
 set(CMAKE_UNITY_BUILD ${FACSIMILE_UNITY_BUILD})
+if(FACSIMILE_UNITY_BUILD)
+  set(pch_by_default OFF)
+else()
+  set(pch_by_default ON)
+endif()
+option(FACSIMILE_PCH "Precompile the heavy third-party headers (doctest, nlohmann-json, asio, CLI11)"
+       ${pch_by_default})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
 if(FACSIMILE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC exempts only the main file from -Wsubobject-linkage (a class holding a member of an
