@@ -81,10 +81,20 @@ $(TSAN_DIR)/CMakeCache.txt: Makefile
 	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread $(TEAM_FLAGS)
 	@touch $@
 
+# Most of test_stream's time is waiting (paced streams, timeouts), so it runs as two processes at
+# once: the files named in TSAN_SECOND_SHARD, and every other file (exclusion: a new test file is
+# never left out). Both must pass.
+TSAN_ENV = TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp"
+TSAN_SECOND_SHARD = *test_faults.cpp,*test_extension_network.cpp,*test_network.cpp
+
 test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	cmake --build $(TSAN_DIR) --target test_stream test_ui -j $(JOBS)
-	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp" $(TSAN_DIR)/tests/test_stream
-	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp" $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
+	$(TSAN_ENV) $(TSAN_DIR)/tests/test_stream --source-file='$(TSAN_SECOND_SHARD)' & second=$$!; \
+	  $(TSAN_ENV) $(TSAN_DIR)/tests/test_stream --source-file-exclude='$(TSAN_SECOND_SHARD)'; first=$$?; \
+	  wait $$second; second=$$?; \
+	  echo "test-tsan: test_stream shards exited $$first and $$second"; \
+	  test $$first -eq 0 && test $$second -eq 0
+	$(TSAN_ENV) $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
 
 # The .deb (CPack, cmake/install.cmake) from the normal build: Release, warnings as errors, so an
 # -O3-only warning cannot come back unseen (the install rules pack the program, its data and docs,

@@ -23,6 +23,27 @@ if(FACSIMILE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-subobject-linkage)
 endif()
 
+# lld links in about a third of the time of GNU ld (test_stream, ASan: 0.8 s against 2.3 s), and
+# every build links some 25 executables. Used where the compiler accepts it.
+option(FACSIMILE_LLD "Link with lld when it is installed" ON)
+if(FACSIMILE_LLD)
+  include(CheckLinkerFlag)
+  check_linker_flag(CXX "-fuse-ld=lld" FACSIMILE_HAVE_LLD)
+  if(FACSIMILE_HAVE_LLD)
+    add_link_options(-fuse-ld=lld)
+  endif()
+endif()
+
+# facsimile_optimise_test_code(target): a test's own code (doctest's expansions, fixtures) at -Og
+# in the optimised builds. The code under test, the engine libraries and the program the app
+# tests run, keeps the build type's -O3/-O2; the test sources compile in about half the time.
+# The sanitizer builds set their own level for everything (CMakeLists.txt).
+function(facsimile_optimise_test_code target)
+  if(NOT FACSIMILE_SANITIZE AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+    target_compile_options(${target} PRIVATE -Og)
+  endif()
+endfunction()
+
 # facsimile_precompile(target header...): precompile these system headers for target.
 function(facsimile_precompile target)
   if(FACSIMILE_PCH)

@@ -11,6 +11,7 @@ set(FACSIMILE_TEST_DEFINES
 # doctest's main(), compiled once for every test executable.
 add_library(facsimile_doctest_main STATIC doctest_main.cpp)
 target_link_libraries(facsimile_doctest_main PUBLIC doctest::doctest)
+facsimile_optimise_test_code(facsimile_doctest_main)
 
 # One doctest executable per engine folder; each test case becomes a ctest entry.
 function(facsimile_test name folder)
@@ -21,6 +22,7 @@ function(facsimile_test name folder)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE facsimile_doctest_main ${ARGN})
   facsimile_precompile(${name} doctest/doctest.h)
+  facsimile_optimise_test_code(${name})
   target_compile_definitions(${name} PRIVATE ${FACSIMILE_TEST_DEFINES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # GCC 12 reports std::string concatenations of literals as out-of-bounds memcpys once enough
