@@ -73,7 +73,8 @@ std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& te
 
 stream::StreamMode parseStreamModeArgument(const std::string& text) {
     const std::optional<stream::StreamMode> mode = stream::parseStreamMode(text);
-    if (!mode) throw CommandError("--mode '" + text + "': expected full, changes or keyframes");
+    if (!mode)
+        throw CommandError("--mode '" + text + "': expected full, changes, keyframes or live");
     return *mode;
 }
 
@@ -101,6 +102,8 @@ std::string_view serverFlag(stream::ServerField field) {
             return "--threads";
         case stream::ServerField::AckTimeout:
             return "--ack-timeout";
+        case stream::ServerField::Coalesce:
+            return "--coalesce";
         case stream::ServerField::Mode:
             return "--mode";
         case stream::ServerField::Tolerance:

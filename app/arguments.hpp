@@ -43,7 +43,7 @@ ImageSize parseImageSize(const std::string& text);
 /// "Left_Zygomatic_Major=1.2, Jaw=0.4" -> name/value pairs (names are checked later by the rig).
 std::vector<std::pair<std::string, float>> parseMuscleList(const std::string& text);
 
-/// --mode: "full", "changes" or "keyframes".
+/// --mode: "full", "changes", "keyframes" or "live".
 stream::StreamMode parseStreamModeArgument(const std::string& text);
 
 /// --step in intensity units (0.02) -> whole hundredths (2); refuses what is not a whole number

@@ -21,13 +21,15 @@
 #include "commands.hpp"
 #include "face/face_model.hpp"
 #include "render/gl_context.hpp"
+#include "stream/number_format.hpp"
+#include "stream/server.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::app {
 namespace {
 
 const std::set<std::string> kParts{"deform",     "render", "suite", "latency",
-                                   "throughput", "fanout", "nats"};
+                                   "throughput", "fanout", "nats",  "glass"};
 
 struct BenchArguments {
     std::string only = "deform,render,suite,latency,throughput,fanout";
@@ -37,6 +39,14 @@ struct BenchArguments {
     std::string threads = "1";
     std::string nats;  ///< nats://A,B,C/SUBJECT: a cluster the user started, for --only nats
     std::string size = "1024x768";
+    // glass: the modes, the tolerance each is held to (and its delay measured against), the
+    // server's window and the header bytes per segment.
+    std::string modes = "full,changes,keyframes,live";
+    double tolerance = 0.1;
+    int window = 1;
+    double header_bytes = 52.0;
+    int ack_every = 1;
+    double coalesce_ms = 0.0;
     bool quick = false;
 };
 
@@ -156,6 +166,64 @@ void benchThroughput(const stream::StreamSource* clip, const stream::PlayerResou
     }
 }
 
+void benchGlass(const stream::StreamSource* clip, const BenchArguments& args) {
+    if (!clip) throw CommandError("--only glass needs --clip (a timed OpenFace CSV)");
+    if (!(args.tolerance > 0.0 && args.tolerance <= 1.0))
+        throw CommandError("--tolerance " + std::to_string(args.tolerance) +
+                           " is outside (0, 1] (AU intensity)");
+    if (!(args.header_bytes >= 0.0 && args.header_bytes <= 1000.0))
+        throw CommandError("--header-bytes " + std::to_string(args.header_bytes) +
+                           " is outside 0..1000 bytes per segment");
+    if (args.window < 1 || args.window > stream::ServerSettings::kMaxWindow)
+        throw CommandError("--window " + std::to_string(args.window) + " is outside 1.." +
+                           std::to_string(stream::ServerSettings::kMaxWindow));
+    if (args.ack_every < 1 || args.ack_every > stream::PlayerSettings::kMaxAckEvery)
+        throw CommandError("--ack-every " + std::to_string(args.ack_every) + " is outside 1.." +
+                           std::to_string(stream::PlayerSettings::kMaxAckEvery));
+    if (!(args.coalesce_ms >= 0.0 &&
+          args.coalesce_ms <= stream::ServerSettings::kMaxCoalesceSeconds * 1000.0))
+        throw CommandError("--coalesce-ms " + stream::shortestNumber(args.coalesce_ms) +
+                           " is outside 0..1000");
+    stream::StreamSource source = *clip;
+    if (args.quick && source.frames.size() > 50) source.frames.resize(50);
+    section("glass to glass over loopback: source frame due -> played face within " +
+            stream::shortestNumber(args.tolerance) + " (" + std::to_string(source.frames.size()) +
+            " frames at the clip's pace, window " + std::to_string(args.window) + ", ack every " +
+            std::to_string(args.ack_every) + ", coalesce " +
+            stream::shortestNumber(args.coalesce_ms) + " ms)");
+    std::printf("%-10s %8s %8s %8s %9s %11s %9s %9s %9s %8s\n", "mode", "p50 ms", "p95 ms",
+                "max ms", "payload", "wire b/s", "segs d/u", "mean err", "max err", "unreach");
+    for (const std::string& name : splitList(args.modes)) {
+        bench::GlassOptions options;
+        options.encoding.mode = parseStreamModeArgument(name);
+        options.encoding.tolerance = args.tolerance;
+        options.window = args.window;
+        options.header_bytes = args.header_bytes;
+        options.ack_every = args.ack_every;
+        options.coalesce_seconds = args.coalesce_ms / 1000.0;
+        if (const auto problems = stream::validate(options.encoding); !problems.empty())
+            throw CommandError(describeServerProblems(problems));
+        const bench::GlassReport r = bench::measureGlassToGlass(source, options);
+        const std::optional<double> wire = r.wireBitsPerSecond();
+        char segments[32] = "-";
+        if (r.segments)
+            std::snprintf(segments, sizeof segments, "%llu/%llu",
+                          static_cast<unsigned long long>(r.segments->received),
+                          static_cast<unsigned long long>(r.segments->sent));
+        std::printf("%-10s %8.1f %8.1f %8.1f %9.0f %11.0f %9s %9.4f %9.4f %8zu\n", name.c_str(),
+                    r.latency.p50_seconds * 1e3, r.latency.p95_seconds * 1e3,
+                    r.latency.max_seconds * 1e3, r.payloadBitsPerSecond(), wire.value_or(0.0),
+                    segments, r.fidelity.mean_abs_error, r.fidelity.max_abs_error,
+                    r.latency.unreached);
+        std::fflush(stdout);
+    }
+    std::printf(
+        "payload: bit/s the server sends. wire: both directions, payload plus %g header bytes on "
+        "every TCP segment the client's socket sent or received (kernel counts, pure "
+        "acknowledgements included). segs d/u: segments down/up.\n",
+        args.header_bytes);
+}
+
 void benchFanOut(const stream::StreamSource* clip, const std::vector<int>& clients,
                  const std::vector<int>& threads, bool quick) {
     section("fan-out: raw clients receiving the clip at its own rate, stop and wait");
@@ -256,7 +324,7 @@ void runBench(const BenchArguments& args) {
         if (!kParts.count(part))
             throw CommandError("--only '" + args.only + "': '" + part +
                                "' is not one of deform, render, suite, latency, throughput, "
-                               "fanout, nats");
+                               "fanout, nats, glass");
         parts.insert(part);
     }
     if (parts.empty()) throw CommandError("--only is empty");
@@ -296,6 +364,7 @@ void runBench(const BenchArguments& args) {
             benchFanOut(clip ? &*clip : nullptr,
                         args.quick ? std::vector<int>{std::min(clients.front(), 10)} : clients,
                         threads, args.quick);
+        if (parts.count("glass")) benchGlass(clip ? &*clip : nullptr, args);
         if (parts.count("nats"))
             benchNats(clip ? &*clip : nullptr, args.nats,
                       args.quick ? std::vector<int>{std::min(clients.front(), 10)} : clients,
@@ -311,11 +380,32 @@ void addBenchCommand(CLI::App& app) {
     auto args = std::make_shared<BenchArguments>();
     auto* command = app.add_subcommand(
         "bench",
-        "Measure deformation, rendering, loopback latency, packets per second and fan-out (the "
-        "figures of docs/benchmarks.md)");
+        "Measure deformation, rendering, loopback latency, packets per second, fan-out and glass "
+        "to glass per stream mode (the figures of docs/benchmarks.md)");
     command
         ->add_option("--only", args->only,
-                     "comma-separated: deform, render, suite, latency, throughput, fanout, nats")
+                     "comma-separated: deform, render, suite, latency, throughput, fanout, nats, "
+                     "glass")
+        ->capture_default_str();
+    command->add_option("--modes", args->modes, "glass: stream modes to measure")
+        ->capture_default_str();
+    command
+        ->add_option("--tolerance", args->tolerance,
+                     "glass: the encoders' tolerance, and the one a frame's delay is measured to")
+        ->capture_default_str();
+    command->add_option("--window", args->window, "glass: the server's window")
+        ->capture_default_str();
+    command
+        ->add_option("--ack-every", args->ack_every,
+                     "glass: the client acknowledges every K data packets in one segment")
+        ->capture_default_str();
+    command
+        ->add_option("--coalesce-ms", args->coalesce_ms,
+                     "glass: the server holds packets this long to share a segment")
+        ->capture_default_str();
+    command
+        ->add_option("--header-bytes", args->header_bytes,
+                     "glass: header bytes per TCP segment (IPv4 20 + TCP 20 + timestamps 12)")
         ->capture_default_str();
     command->add_option("--clip", args->clip,
                         "OpenFace CSV to stream (fan-out needs one; default packets: the six "

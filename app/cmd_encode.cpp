@@ -1,7 +1,9 @@
-// `facsimile encode SOURCE --mode full|changes|keyframes`: what a stream would cost on the wire
-// in one of the three modes, and how faithfully the remote player would reproduce it (its own
-// decoder and interpolation, against the source at the source's frame times). Several
-// tolerances at once print one row each: the curve of bit rate against error.
+// `facsimile encode SOURCE --mode full|changes|keyframes|live`: what a stream would cost on the
+// wire in one of the four modes, how faithfully the remote player would reproduce it (its own
+// decoder and interpolation or live prediction, against the source at the source's frame times),
+// and how far behind the source its face would be (the modelled glass-to-glass delay: each packet
+// arriving as the server sends it). Several tolerances at once print one row each: the curve of
+// bit rate against error.
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -66,6 +68,11 @@ std::vector<double> parseTolerances(const std::string& text) {
     return values;
 }
 
+/// The modes whose encoder has a tolerance (the others use it only to measure the delay).
+bool usesTolerance(stream::StreamMode mode) {
+    return mode == stream::StreamMode::Keyframes || mode == stream::StreamMode::Live;
+}
+
 nlohmann::ordered_json reportJson(const std::string& origin, const stream::EncodingReport& r,
                                   double overhead) {
     const double overhead_bytes = overhead * static_cast<double>(r.packets());
@@ -74,9 +81,12 @@ nlohmann::ordered_json reportJson(const std::string& origin, const stream::Encod
     nlohmann::ordered_json json;
     json["source"] = origin;
     json["mode"] = std::string(stream::streamModeName(r.settings.mode));
-    if (r.settings.mode == stream::StreamMode::Keyframes) {
+    if (r.settings.mode == stream::StreamMode::Keyframes ||
+        r.settings.mode == stream::StreamMode::Live) {
         json["tolerance"] = r.settings.tolerance;
         json["max_interval_s"] = r.settings.max_interval;
+    } else {
+        json["latency_tolerance"] = r.settings.tolerance;
     }
     if (r.settings.mode != stream::StreamMode::Full)
         json["step"] = r.settings.step_hundredths / 100.0;
@@ -98,6 +108,15 @@ nlohmann::ordered_json reportJson(const std::string& origin, const stream::Encod
     json["p95_abs_error"] = stream::roundTo(r.fidelity.p95_abs_error, 5);
     json["error_samples"] = r.fidelity.samples;
     json["max_key_interval_s"] = stream::roundToMilliseconds(r.max_key_interval_seconds);
+    json["latency_p50_s"] = stream::roundToMilliseconds(r.latency.p50_seconds);
+    json["latency_p95_s"] = stream::roundToMilliseconds(r.latency.p95_seconds);
+    json["latency_max_s"] = stream::roundToMilliseconds(r.latency.max_seconds);
+    json["latency_frames"] = r.latency.frames;
+    json["latency_unreached_frames"] = r.latency.unreached;
+    json["latency_definition"] =
+        "from a source frame's time to the first moment (1 ms steps) the played face is within "
+        "the tolerance of that frame's values on every channel; each packet arrives as the "
+        "server sends it (no network)";
     json["overhead"] = {
         {"bytes_per_packet", overhead},
         {"assumption",
@@ -126,19 +145,20 @@ void printTable(const std::string& origin, const stream::AuTrack& track,
     std::printf("mode %s", std::string(stream::streamModeName(first.mode)).c_str());
     if (first.mode != stream::StreamMode::Full)
         std::printf(", quantisation step %.2f", first.step_hundredths / 100.0);
-    if (first.mode == stream::StreamMode::Keyframes)
-        std::printf(", max interval %g s", first.max_interval);
+    if (usesTolerance(first.mode)) std::printf(", max interval %g s", first.max_interval);
     std::printf("; errors are |played - source| in AU intensity (0..1) at every frame\n\n");
-    std::printf("%9s %8s %8s %9s %13s %9s %9s %9s %10s\n", "tolerance", "packets", "bytes", "bit/s",
-                "bit/s+TCP/IP", "mean err", "p95 err", "max err", "max gap s");
+    std::printf("%9s %8s %8s %9s %13s %9s %9s %9s %10s %8s %8s %8s\n", "tolerance", "packets",
+                "bytes", "bit/s", "bit/s+TCP/IP", "mean err", "p95 err", "max err", "max gap s",
+                "delay50", "delay95", "delaymax");
     for (const stream::EncodingReport& r : reports) {
         char tolerance[16] = "-";
-        if (r.settings.mode == stream::StreamMode::Keyframes)
+        if (usesTolerance(r.settings.mode))
             std::snprintf(tolerance, sizeof tolerance, "%g", r.settings.tolerance);
-        std::printf("%9s %8zu %8zu %9.0f %13.0f %9.4f %9.4f %9.4f %10.2f\n", tolerance, r.packets(),
-                    r.bytes(), r.bitsPerSecond(), r.bitsPerSecondWithOverhead(overhead),
-                    r.fidelity.mean_abs_error, r.fidelity.p95_abs_error, r.fidelity.max_abs_error,
-                    r.max_key_interval_seconds);
+        std::printf("%9s %8zu %8zu %9.0f %13.0f %9.4f %9.4f %9.4f %10.2f %8.3f %8.3f %8.3f\n",
+                    tolerance, r.packets(), r.bytes(), r.bitsPerSecond(),
+                    r.bitsPerSecondWithOverhead(overhead), r.fidelity.mean_abs_error,
+                    r.fidelity.p95_abs_error, r.fidelity.max_abs_error, r.max_key_interval_seconds,
+                    r.latency.p50_seconds, r.latency.p95_seconds, r.latency.max_seconds);
     }
     std::printf(
         "\nbit/s: every byte the server sends ({=mode} and {-2} included) over the duration.\n"
@@ -146,6 +166,12 @@ void printTable(const std::string& origin, const stream::AuTrack& track,
         "per packet).\nupstream: the player's {1} per data packet (3 bytes, %g with headers)",
         overhead, 3 + overhead);
     if (first.mode != stream::StreamMode::Full) std::printf(" and its hello");
+    std::printf(
+        ".\ndelay50/95/max, s: from a source frame's time to the first moment the played face is "
+        "within the tolerance (%g) of it on every channel, each packet arriving as it is sent",
+        first.tolerance);
+    if (reports.front().latency.unreached > 0)
+        std::printf(" (%zu frames never reached)", reports.front().latency.unreached);
     std::printf(".\n");
 }
 
@@ -157,8 +183,7 @@ void runEncode(const EncodeArguments& args) {
     const int step_hundredths = parseStepHundredths(args.step);
     std::vector<double> tolerances = parseTolerances(args.tolerances);
     // erase, not resize(1) (the list is never empty): GCC 12 at -O3 falsely reports -Warray-bounds.
-    if (mode != stream::StreamMode::Keyframes)
-        tolerances.erase(tolerances.begin() + 1, tolerances.end());
+    if (!usesTolerance(mode)) tolerances.erase(tolerances.begin() + 1, tolerances.end());
 
     const std::optional<facs::ExpressionSet> names = loadExpressionNames(args.expressions);
     stream::StreamSource source;
@@ -213,20 +238,22 @@ void addEncodeCommand(CLI::App& app) {
     auto args = std::make_shared<EncodeArguments>();
     auto* command = app.add_subcommand(
         "encode",
-        "What an AU stream costs on the wire in the full, changes or keyframes mode, and how "
-        "faithfully the remote player reproduces it");
+        "What an AU stream costs on the wire in the full, changes, keyframes or live mode, how "
+        "faithfully the remote player reproduces it, and how far behind the source it plays");
     command
         ->add_option("SOURCE", args->source,
                      "OpenFace 2.x CSV, a tracker's recording (MediaPipe FILE.jsonl, a Live Link "
                      "recording: docs/ingest.md), or a script (one expression a line; needs "
                      "--rate)")
         ->required();
-    command->add_option("--mode", args->mode, "full (the paper's packets), changes or keyframes")
+    command
+        ->add_option("--mode", args->mode, "full (the paper's packets), changes, keyframes or live")
         ->capture_default_str();
     command
         ->add_option("--tolerance", args->tolerances,
-                     "keyframes: largest miss allowed between key frames, in AU intensity 0..1; "
-                     "a comma-separated list prints one row each")
+                     "keyframes, live: largest miss allowed, in AU intensity 0..1 (a comma-"
+                     "separated list prints one row each); every mode: the tolerance within which "
+                     "the delay counts a frame as shown")
         ->capture_default_str();
     command
         ->add_option("--step", args->step,
@@ -234,7 +261,8 @@ void addEncodeCommand(CLI::App& app) {
         ->capture_default_str();
     command
         ->add_option("--max-interval", args->max_interval,
-                     "keyframes: seconds between key frames at most (bounds the player's delay)")
+                     "keyframes: seconds between key frames at most (bounds the player's delay); "
+                     "live: seconds without a packet at most")
         ->capture_default_str();
     auto* rate = command->add_option("--rate", args->rate_hz,
                                      "frames per second (default: the CSV's timestamps; scripts "

@@ -87,6 +87,10 @@ std::string_view flagOf(stream::PlayerField field) {
             return "--extensions";
         case stream::PlayerField::SilenceTimeout:
             return "--silence-timeout";
+        case stream::PlayerField::AckEvery:
+            return "--ack-every";
+        case stream::PlayerField::AckDelay:
+            return "--ack-delay";
         case stream::PlayerField::Subject:
             return "the address's subject";
         case stream::PlayerField::Library:
@@ -196,14 +200,14 @@ void runPlay(PlayArguments& args) {
     args.settings.mixer = *mixer;
     args.settings.extensions.clear();
     if (!args.extensions.empty()) {
-        std::string list = args.extensions == "all" ? "changes,keyframes" : args.extensions;
+        std::string list = args.extensions == "all" ? "changes,keyframes,live" : args.extensions;
         for (std::size_t start = 0; start <= list.size();) {
             const std::size_t comma = std::min(list.find(',', start), list.size());
             const std::string name = list.substr(start, comma - start);
             const std::optional<stream::StreamMode> mode = stream::parseStreamMode(name);
             if (!mode || *mode == stream::StreamMode::Full)
                 throw CommandError("--extensions '" + args.extensions + "': '" + name +
-                                   "' is not an extension (changes, keyframes or all)");
+                                   "' is not an extension (changes, keyframes, live or all)");
             args.settings.extensions.push_back(*mode);
             start = comma + 1;
         }
@@ -440,6 +444,15 @@ void addPlayCommand(CLI::App& app) {
                      "seconds without a byte from the server, while not paused, after which the "
                      "connection is taken for dead (0 never)")
         ->capture_default_str();
+    command
+        ->add_option("--ack-every", args->settings.ack_every,
+                     "acknowledge every K data packets in one segment (fewer headers upstream; "
+                     "keep K within the server's --window); 1 is the paper's")
+        ->capture_default_str();
+    command
+        ->add_option("--ack-delay", args->settings.ack_delay_seconds,
+                     "with --ack-every: seconds an acknowledgement is held at most")
+        ->capture_default_str();
     command->add_option("--openfacs", args->openfacs,
                         "also drive an OpenFACS face: one JSON datagram per key frame played to "
                         "HOST[:PORT] (UDP, default port 5000; docs/ingest.md)");
@@ -448,10 +461,11 @@ void addPlayCommand(CLI::App& app) {
                      "after the connection fails or dies, play what arrived, then connect again, "
                      "continuing the face; up to N attempts in a row")
         ->capture_default_str();
-    command->add_option("--extensions", args->extensions,
-                        "offer the server these protocol extensions in a hello: changes, "
-                        "keyframes, a comma-separated list, or all (docs/protocol.md); without "
-                        "it the player speaks only the paper's protocol");
+    command->add_option(
+        "--extensions", args->extensions,
+        "offer the server these protocol extensions in a hello: changes, "
+        "keyframes, live, a comma-separated list, or all (docs/protocol.md); without "
+        "it the player speaks only the paper's protocol");
     command->callback([args] { runPlay(*args); });
 }
 

@@ -69,6 +69,11 @@ std::string pacing(const stream::FrameSource& source, const stream::ServerSettin
                 facs::formatNumber(encoding.step_hundredths / 100.0f) + ", max interval " +
                 facs::formatNumber(static_cast<float>(encoding.max_interval)) +
                 " s) to players that offer it";
+    if (encoding.mode == stream::StreamMode::Live)
+        text += "; live (tolerance " + facs::formatNumber(static_cast<float>(encoding.tolerance)) +
+                ", step " + facs::formatNumber(encoding.step_hundredths / 100.0f) +
+                ", max interval " + facs::formatNumber(static_cast<float>(encoding.max_interval)) +
+                " s) to players that offer it";
     return text;
 }
 

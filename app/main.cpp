@@ -33,9 +33,10 @@ int main(int argc, char** argv) {
                    "the demo server's source: a script or an OpenFace CSV (default: the six basic "
                    "expressions)")
         ->check(CLI::ExistingFile);
-    app.add_option("--stream-mode", suite.stream_mode,
-                   "the stream mode the player offers: full (the paper's), changes or keyframes")
-        ->check(CLI::IsMember({"full", "changes", "keyframes"}));
+    app.add_option(
+           "--stream-mode", suite.stream_mode,
+           "the stream mode the player offers: full (the paper's), changes, keyframes or live")
+        ->check(CLI::IsMember({"full", "changes", "keyframes", "live"}));
     app.add_option("--connect", suite.connect,
                    "open the suite playing the stream of a server: [HOST:]PORT, e.g. 9999 or "
                    "10.0.0.2:9999")

@@ -36,21 +36,28 @@ void addServerOptions(CLI::App& command, ServerOptions& options, const std::stri
                     "while not paused (0 never)")
         ->capture_default_str();
     command
+        .add_option("--coalesce", settings.coalesce_seconds,
+                    "seconds a packet may be held to share a TCP segment with the next (fewer "
+                    "headers, that much more delay; needs --window 2 or more); 0 writes each at "
+                    "once")
+        ->capture_default_str();
+    command
         .add_option("--mode", options.mode,
-                    "full (the paper's packets), or the extension changes or keyframes for " +
+                    "full (the paper's packets), or the extension changes, keyframes or live for " +
                         peers + " that offer it (docs/protocol.md); others still get full")
         ->capture_default_str();
     command
         .add_option("--tolerance", settings.encoding.tolerance,
-                    "keyframes: largest miss allowed between key frames, AU intensity 0..1")
+                    "keyframes, live: largest miss allowed, AU intensity 0..1")
         ->capture_default_str();
     command
         .add_option("--step", options.step,
                     "changes, keyframes: quantisation step of intensities, whole hundredths")
         ->capture_default_str();
     command
-        .add_option("--max-interval", settings.encoding.max_interval,
-                    "keyframes: seconds between key frames at most")
+        .add_option(
+            "--max-interval", settings.encoding.max_interval,
+            "keyframes: seconds between key frames at most; live: seconds without a packet at most")
         ->capture_default_str();
 }
 

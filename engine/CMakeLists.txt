@@ -48,3 +48,5 @@ facsimile_layer(facsimile_render render facsimile_face PkgConfig::EPOXY PkgConfi
 # Measurements shared by the benchmarks (tests/bench) and `facsimile bench`.
 facsimile_layer(facsimile_bench bench facsimile_core facsimile_render)
 facsimile_precompile(facsimile_bench asio.hpp)
+set_source_files_properties(bench/tcp_segments.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON
+                                                               SKIP_UNITY_BUILD_INCLUSION ON)

@@ -170,17 +170,23 @@ void NetworkPanel::drawSettings(SuiteState& state) {
 void NetworkPanel::drawStreamMode() {
     auto& s = session_.settings;
     auto& encoding = session_.encoding;
-    static constexpr const char* kModes[] = {"full (the paper's packets)", "changes", "keyframes"};
+    static constexpr const char* kModes[] = {"full (the paper's packets)", "changes", "keyframes",
+                                             "live"};
     int mode = static_cast<int>(encoding.mode);
     ImGui::SetNextItemWidth(ImGui::GetFontSize() * 11);
-    if (ImGui::Combo("Stream mode", &mode, kModes, 3))
+    if (ImGui::Combo("Stream mode", &mode, kModes, IM_ARRAYSIZE(kModes)))
         encoding.mode = static_cast<stream::StreamMode>(mode);
     if (ImGui::IsItemHovered())
         ImGui::SetTooltip(
             "Offered to the server in a hello; a paper-only server still sends the paper's "
             "packets.\nchanges: only AUs whose value changed; keyframes: a timed key frame only "
-            "when interpolation would miss by more than the tolerance (docs/protocol.md)");
-    if (encoding.mode == stream::StreamMode::Keyframes && session_.use_demo_server) {
+            "when interpolation would miss by more than the tolerance; live: each frame at once "
+            "when the "
+            "player's prediction would miss by more than the tolerance, for calls "
+            "(docs/protocol.md)");
+    if ((encoding.mode == stream::StreamMode::Keyframes ||
+         encoding.mode == stream::StreamMode::Live) &&
+        session_.use_demo_server) {
         ImGui::SameLine();
         ImGui::SetNextItemWidth(ImGui::GetFontSize() * 5);
         ImGui::InputDouble("Tolerance", &encoding.tolerance, 0.0, 0.0, "%.3f");

@@ -5,13 +5,13 @@
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
 
-#include <nlohmann/json.hpp>
-
 #include "facs/atomic_file.hpp"
+#include "stream/extension.hpp"
 
 namespace facsimile::ui {
 namespace {
@@ -66,7 +66,8 @@ const json* objectIf(const json& parent, const char* key) {
 }  // namespace
 
 void Settings::addRecent(const std::string& path) {
-    recent_files.erase(std::remove(recent_files.begin(), recent_files.end(), path), recent_files.end());
+    recent_files.erase(std::remove(recent_files.begin(), recent_files.end(), path),
+                       recent_files.end());
     recent_files.insert(recent_files.begin(), path);
     if (recent_files.size() > kMaxRecent) recent_files.resize(kMaxRecent);
 }
@@ -76,7 +77,8 @@ std::filesystem::path settingsPath() {
         return std::filesystem::path(xdg) / "facsimile" / "settings.json";
     }
     const char* home = std::getenv("HOME");
-    return std::filesystem::path(home && *home ? home : ".") / ".config" / "facsimile" / "settings.json";
+    return std::filesystem::path(home && *home ? home : ".") / ".config" / "facsimile" /
+           "settings.json";
 }
 
 std::string settingsToJson(const Settings& s) {
@@ -88,11 +90,14 @@ std::string settingsToJson(const Settings& s) {
                    {"bottom_height", s.layout.bottom_height}};
     j["panels"] = json::object();
     for (const auto& [title, p] : s.panels) {
-        j["panels"][title] = {{"zone", std::string(zoneName(p.zone))}, {"visible", p.visible}, {"floating", p.floating}};
+        j["panels"][title] = {{"zone", std::string(zoneName(p.zone))},
+                              {"visible", p.visible},
+                              {"floating", p.floating}};
     }
     j["window"] = {{"width", s.window_width}, {"height", s.window_height}};
     j["ui_scale"] = s.ui_scale;
-    j["render"] = {{"wireframe", s.wireframe}, {"muscle_overlay", s.muscle_overlay}, {"heat_map", s.heat_map}};
+    j["render"] = {
+        {"wireframe", s.wireframe}, {"muscle_overlay", s.muscle_overlay}, {"heat_map", s.heat_map}};
     j["symmetry_lock"] = s.symmetry_lock;
     j["recent_files"] = s.recent_files;
     const NetworkPreferences& n = s.network;
@@ -191,9 +196,9 @@ Settings settingsFromJson(const std::string& text) {
         readIf(*network, "demo_loop", n.demo_loop, path);
         readIf(*network, "demo_source", n.demo_source, path);
         readIf(*network, "stream_mode", n.stream_mode, path);
-        if (n.stream_mode != "full" && n.stream_mode != "changes" && n.stream_mode != "keyframes")
+        if (!stream::parseStreamMode(n.stream_mode))
             throw std::runtime_error("network.stream_mode: '" + n.stream_mode +
-                                     "' is not one of full, changes, keyframes");
+                                     "' is not one of full, changes, keyframes, live");
         readNumberIf(*network, "tolerance", n.tolerance, 0.001, 1.0, path);
         readNumberIf(*network, "silence_timeout_seconds", n.silence_timeout_seconds, 0.0, 3600.0,
                      path);
@@ -218,7 +223,9 @@ LoadedSettings loadSettings(const std::filesystem::path& path) {
 void saveSettings(const std::filesystem::path& path, const Settings& settings) {
     std::error_code error;
     std::filesystem::create_directories(path.parent_path(), error);
-    if (error) throw std::runtime_error(path.parent_path().string() + ": cannot create the folder: " + error.message());
+    if (error)
+        throw std::runtime_error(path.parent_path().string() +
+                                 ": cannot create the folder: " + error.message());
     facs::writeFileAtomically(path, settingsToJson(settings));
 }
 

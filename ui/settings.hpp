@@ -35,7 +35,7 @@ struct NetworkPreferences {
     bool demo_server = true;
     bool demo_loop = true;
     std::string demo_source;           ///< empty: the six basic expressions
-    std::string stream_mode = "full";  ///< full, changes or keyframes
+    std::string stream_mode = "full";  ///< full, changes, keyframes or live
     double tolerance = 0.1;
     double silence_timeout_seconds = 10.0;
     friend bool operator==(const NetworkPreferences&, const NetworkPreferences&) = default;

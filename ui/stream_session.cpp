@@ -59,6 +59,10 @@ std::string_view figure4Label(stream::PlayerField field) {
             return "Stream mode";
         case stream::PlayerField::SilenceTimeout:
             return "Silence Timeout";
+        case stream::PlayerField::AckEvery:
+            return "Ack Every";
+        case stream::PlayerField::AckDelay:
+            return "Ack Delay";
         case stream::PlayerField::Subject:
             return "Subject";
         case stream::PlayerField::Library:
@@ -85,6 +89,8 @@ std::string_view serverFieldLabel(stream::ServerField field) {
             return "Demo server threads";
         case stream::ServerField::AckTimeout:
             return "Demo server acknowledgement timeout";
+        case stream::ServerField::Coalesce:
+            return "Demo server coalescing";
         case stream::ServerField::Mode:
             return "Stream mode";
         case stream::ServerField::Tolerance:

@@ -19,7 +19,9 @@
 #include <string>
 #include <vector>
 
+#include "bench/tcp_segments.hpp"
 #include "face/face_model.hpp"
+#include "stream/encoding.hpp"
 #include "stream/nats_stream.hpp"
 #include "stream/player.hpp"
 #include "stream/source.hpp"
@@ -150,6 +152,43 @@ struct FanOutReport {
 /// clip is untimed or has fewer than two frames.
 FanOutReport measureFanOut(const stream::StreamSource& clip, int clients, std::size_t frames,
                            int server_threads = 1);
+
+/// Issue #16: glass to glass over loopback, one mode.
+struct GlassOptions {
+    stream::EncoderSettings encoding;  ///< the server's mode (full: the paper's client, no hello)
+    int window{1};                     ///< the server's window
+    /// Bytes of headers per TCP segment for the wire rate: IPv4 (20) + TCP (20) + the timestamp
+    /// option Linux sends by default (12).
+    double header_bytes{52.0};
+    /// The client acknowledges every `ack_every` data packets in one write, holding one at most
+    /// `ack_delay_seconds` (PlayerSettings::ack_every); the server coalesces for
+    /// `coalesce_seconds` (ServerSettings::coalesce_seconds).
+    int ack_every{1};
+    double ack_delay_seconds{0.1};
+    double coalesce_seconds{0.0};
+};
+
+struct GlassReport {
+    GlassOptions options;
+    stream::Latency latency;    ///< source frame due -> the played face within the tolerance
+    stream::Fidelity fidelity;  ///< at each frame's due time plus the median delay
+    double duration_seconds{0.0};
+    std::size_t bytes_down{0};    ///< every byte the server sent (accept and {-2} included)
+    std::size_t packets_down{0};  ///< data packets
+    std::size_t bytes_up{0};      ///< the hello and the acknowledgements
+    std::size_t acks{0};
+    std::optional<TcpSegments> segments;  ///< the client socket's, from the kernel
+    double payloadBitsPerSecond() const;  ///< server to client
+    /// Both directions, payload and headers on every segment (nullopt without segment counts).
+    std::optional<double> wireBitsPerSecond() const;
+};
+
+/// Serves `clip` (timed) at its own pace with `options` to one client on loopback that offers
+/// the mode in a hello (none for full), acknowledges data packets as the player does, and
+/// notes when each byte arrived. The face is then played from those arrival times by the
+/// player's own playback (stream::measurePlayback); frame i is due when the server sent frame 0
+/// plus the clip's time of frame i. Throws when the clip is untimed or the run does not finish.
+GlassReport measureGlassToGlass(const stream::StreamSource& clip, const GlassOptions& options);
 
 // ---- NATS (docs/scaling.md): these need a NATS server or cluster the caller started ----------
 

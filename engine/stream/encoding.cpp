@@ -8,7 +8,9 @@
 #include <utility>
 
 #include "stream/interpolation.hpp"
+#include "stream/live_prediction.hpp"
 #include "stream/number_format.hpp"
+#include "stream/playback_model.hpp"
 #include "stream/protocol.hpp"
 
 namespace facsimile::stream {
@@ -64,6 +66,9 @@ class EncoderBase : public StreamEncoder {
             std::clamp(static_cast<double>(value), 0.0, 1.0) * 100.0 / settings_.step_hundredths;
         return std::clamp(static_cast<int>(std::lround(steps)) * settings_.step_hundredths, 0, 100);
     }
+
+    /// The AU set the player holds, as applyChanges leaves it.
+    const std::vector<facs::AuActivation>& holds() const { return holds_; }
 
     bool playerHas(std::size_t channel, int hundredths) const {
         return std::abs(player_[channel] - static_cast<float>(hundredths) / 100.0f) <=
@@ -290,6 +295,90 @@ class KeyframesEncoder final : public EncoderBase {
     Plan plan_;                          ///< the key frame for segment_.back()
 };
 
+/// The live mode: causal. At each frame, the player's prediction from the live frames it already
+/// has (LivePredictor, the player's own code) is compared with the source; when some AU misses
+/// by more than the tolerance, a frame goes out at once with that AU's quantised value, and with
+/// every AU that misses by more than kPiggybackShare of the tolerance (cheaper now, in a packet
+/// that is sent anyway, than in a packet of its own later).
+class LiveEncoder final : public EncoderBase {
+  public:
+    using EncoderBase::EncoderBase;
+    using EncoderBase::push;
+
+    static constexpr double kPiggybackShare = 0.5;
+
+    void start(const std::vector<facs::AuActivation>& player_holds,
+               std::optional<double> base_seconds) override {
+        EncoderBase::start(player_holds, base_seconds);
+        predictor_ = LivePredictor();
+        previous_seconds_.reset();
+        if (!player_holds.empty()) predictor_.receive(base_seconds.value_or(0.0), holds());
+        last_sent_seconds_ = base_seconds;
+    }
+
+    void push(double seconds, std::span<const float> values,
+              std::vector<std::string>& out) override {
+        std::vector<double> errors(channels_.size(), 0.0);
+        bool miss = false;
+        for (std::size_t c = 0; c < channels_.size(); ++c) {
+            const float shown = predictor_.valueAt(channels_[c].au, channels_[c].side, seconds);
+            errors[c] = std::abs(static_cast<double>(shown) - values[c]);
+            if (errors[c] > settings_.tolerance) miss = true;
+        }
+        // Causal, so the next frame's time is guessed from the last interval: a packet goes out
+        // at the last frame before the gap would pass max_interval.
+        const double next_seconds =
+            previous_seconds_ ? 2.0 * seconds - *previous_seconds_ : seconds;
+        previous_seconds_ = seconds;
+        const bool keepalive = last_sent_seconds_ && next_seconds - *last_sent_seconds_ >
+                                                         settings_.max_interval + kSlackSeconds;
+        if (!miss && !keepalive) return;
+        std::vector<facs::AuActivation> samples;
+        for (std::size_t c = 0; c < channels_.size(); ++c)
+            if (errors[c] > settings_.tolerance * kPiggybackShare)
+                samples.push_back({channels_[c].au,
+                                   static_cast<float>(quantise(values[c])) / 100.0f,
+                                   channels_[c].side});
+        dropOverlappingSides(samples);
+        out.push_back(timedPacket(seconds, samples));
+        predictor_.receive(seconds, samples);
+        last_sent_seconds_ = seconds;
+        sent_any_ = true;
+    }
+
+    void finish(std::vector<std::string>&) override {}
+
+  private:
+    void channelInserted(std::size_t) override {}
+
+    /// The notation forbids a both-sides token beside a one-side token of the same AU; a sample
+    /// of one replaces the other on the player anyway, so the one at 0 is left out (a valid
+    /// source never has both on at once; if it did, the both-sides value would be kept).
+    static void dropOverlappingSides(std::vector<facs::AuActivation>& samples) {
+        std::vector<facs::AuActivation> kept;
+        for (const facs::AuActivation& unit : samples) {
+            const auto conflicting = std::find_if(kept.begin(), kept.end(), [&](const auto& k) {
+                return k.au == unit.au && k.side != unit.side &&
+                       (k.side == facs::Side::Both || unit.side == facs::Side::Both);
+            });
+            if (conflicting == kept.end()) {
+                kept.push_back(unit);
+            } else if (conflicting->intensity <= 0.0f ||
+                       (unit.side == facs::Side::Both && unit.intensity > 0.0f)) {
+                *conflicting = unit;
+            }
+        }
+        samples = std::move(kept);
+    }
+
+    /// Rounding in sums of frame intervals must not force an extra packet.
+    static constexpr double kSlackSeconds = 1e-9;
+
+    LivePredictor predictor_;
+    std::optional<double> last_sent_seconds_;
+    std::optional<double> previous_seconds_;
+};
+
 std::vector<float> channelValues(const std::vector<AuChannel>& channels,
                                  const std::vector<facs::AuActivation>& aus) {
     std::vector<float> values(channels.size(), 0.0f);
@@ -375,6 +464,8 @@ std::string_view serverFieldName(ServerField field) {
             return "threads";
         case ServerField::AckTimeout:
             return "acknowledgement timeout";
+        case ServerField::Coalesce:
+            return "coalesce";
         case ServerField::Mode:
             return "mode";
         case ServerField::Tolerance:
@@ -402,6 +493,14 @@ std::vector<ServerProblem> validate(const EncoderSettings& settings) {
         problems.push_back({ServerField::Step,
                             shortestNumber(settings.step_hundredths / 100.0) +
                                 " is outside 0.01..1 in whole hundredths",
+                            std::nullopt});
+    if (settings.mode == StreamMode::Live && settings.tolerance > 0.0 &&
+        settings.tolerance * 200.0 < settings.step_hundredths)
+        problems.push_back({ServerField::Tolerance,
+                            shortestNumber(settings.tolerance) +
+                                " is below half the quantisation step " +
+                                shortestNumber(settings.step_hundredths / 100.0) +
+                                ": the live mode could not keep the player within it",
                             std::nullopt});
     if (!(settings.max_interval > 0.0 &&
           settings.max_interval <= EncoderSettings::kMaxIntervalSeconds))
@@ -434,6 +533,8 @@ std::unique_ptr<StreamEncoder> makeEncoder(const EncoderSettings& settings,
             return std::make_unique<ChangesEncoder>(settings, std::move(channels));
         case StreamMode::Keyframes:
             return std::make_unique<KeyframesEncoder>(settings, std::move(channels));
+        case StreamMode::Live:
+            return std::make_unique<LiveEncoder>(settings, std::move(channels));
         case StreamMode::Full:
             break;
     }
@@ -452,12 +553,15 @@ void StreamDecoder::accept(const ExtensionPacket& packet) {
                           std::string(streamModeName(packet.mode)) + "')");
     mode_ = packet.mode;
     last_seconds_ = packet.seconds;
+    // Live: the face the paper packets left is where prediction starts.
+    if (mode_ == StreamMode::Live && !state_.empty())
+        predictor_.receive(packet.seconds.value_or(0.0), state_);
 }
 
 StreamDecoder::KeyFrame StreamDecoder::timed(const ExtensionPacket& packet) {
     if (!mode_ || *mode_ == StreamMode::Full)
         throw DecodeError(
-            "a timed frame, but the server has not accepted the changes or keyframes mode");
+            "a timed frame, but the server has not accepted the changes, keyframes or live mode");
     const double seconds = packet.seconds.value_or(0.0);
     if (last_seconds_ && seconds < *last_seconds_)
         throw DecodeError("timed frame at " + formatMilliseconds(seconds) +
@@ -465,15 +569,83 @@ StreamDecoder::KeyFrame StreamDecoder::timed(const ExtensionPacket& packet) {
                           " s");
     const double since = last_seconds_ ? seconds - *last_seconds_ : 0.0;
     last_seconds_ = seconds;
+    if (*mode_ == StreamMode::Live) {
+        // Shown on arrival, at once; the predictor carries the face on until the next one.
+        predictor_.receive(seconds, packet.aus);
+        state_ = predictor_.at(seconds);
+        return {state_, Clock::duration::zero(), seconds};
+    }
     applyChanges(state_, packet.aus);
     return {state_, toDuration(since), seconds};
 }
+
+Fidelity summariseErrors(std::vector<double> errors) {
+    Fidelity fidelity;
+    if (errors.empty()) return fidelity;
+    double sum = 0.0;
+    for (double error : errors) {
+        sum += error;
+        fidelity.max_abs_error = std::max(fidelity.max_abs_error, error);
+    }
+    fidelity.samples = errors.size();
+    fidelity.mean_abs_error = sum / static_cast<double>(errors.size());
+    const std::size_t rank = (errors.size() * 95) / 100;
+    std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(rank),
+                     errors.end());
+    fidelity.p95_abs_error = errors[std::min(rank, errors.size() - 1)];
+    return fidelity;
+}
+
+namespace {
+
+/// The live mode, every packet there when sent: at each frame's time the player shows every live
+/// frame up to that time, and predicts from them (paper packets before the accept included).
+Fidelity liveFidelity(const AuTrack& track, const std::vector<WireEvent>& events,
+                      Clock::duration paper_duration) {
+    StreamDecoder decoder(paper_duration);
+    std::size_t next = 0;
+    std::vector<double> errors;
+    errors.reserve(track.frameCount() * track.channels.size());
+    std::size_t paper_index = 0;
+    for (std::size_t i = 0; i < track.frameCount(); ++i) {
+        const double now = track.seconds[i];
+        while (next < events.size()) {
+            const WireEvent& event = events[next];
+            if (event.kind == WireEvent::Kind::Error) throw DecodeError(event.reason);
+            if (event.kind == WireEvent::Kind::Data) {
+                if (paper_index > i) break;  // a paper packet stands for the next frame
+                decoder.paper(event.expression);
+                ++paper_index;
+            } else if (event.kind == WireEvent::Kind::Extension) {
+                if (event.extension.type == ExtensionPacket::Type::Accept) {
+                    decoder.accept(event.extension);
+                } else if (event.extension.type == ExtensionPacket::Type::Timed) {
+                    if (event.extension.seconds.value_or(0.0) > now) break;
+                    decoder.timed(event.extension);
+                }
+            }
+            ++next;
+        }
+        for (std::size_t c = 0; c < track.channels.size(); ++c)
+            errors.push_back(std::abs(static_cast<double>(decoder.predictor().valueAt(
+                                          track.channels[c].au, track.channels[c].side, now)) -
+                                      track.values[i][c]));
+    }
+    return summariseErrors(std::move(errors));
+}
+
+}  // namespace
 
 Fidelity measureFidelity(const AuTrack& track, std::string_view server_bytes,
                          Clock::duration paper_duration) {
     PacketAssembler assembler(Sender::Server);
     std::vector<WireEvent> events = assembler.feed(server_bytes);
     assembler.finish(events);
+    for (const WireEvent& event : events)
+        if (event.kind == WireEvent::Kind::Extension &&
+            event.extension.type == ExtensionPacket::Type::Accept &&
+            event.extension.mode == StreamMode::Live)
+            return liveFidelity(track, events, paper_duration);
     StreamDecoder decoder(paper_duration);
     struct Key {
         Transition transition;
@@ -519,7 +691,6 @@ Fidelity measureFidelity(const AuTrack& track, std::string_view server_bytes,
     const std::vector<float> neutral(width, 0.0f);
     std::vector<double> errors;
     errors.reserve(track.frameCount() * width);
-    double sum = 0.0;
     for (std::size_t i = 0; i < track.frameCount(); ++i) {
         const double at = track.seconds[i] + offset;
         const std::vector<float>* played = &neutral;
@@ -527,20 +698,10 @@ Fidelity measureFidelity(const AuTrack& track, std::string_view server_bytes,
             chain.advance(origin + toDuration(at), next, {});
             played = &chain.values();
         }
-        for (std::size_t c = 0; c < width; ++c) {
-            const double error = std::abs(static_cast<double>((*played)[c]) - track.values[i][c]);
-            errors.push_back(error);
-            sum += error;
-            fidelity.max_abs_error = std::max(fidelity.max_abs_error, error);
-        }
+        for (std::size_t c = 0; c < width; ++c)
+            errors.push_back(std::abs(static_cast<double>((*played)[c]) - track.values[i][c]));
     }
-    fidelity.samples = errors.size();
-    fidelity.mean_abs_error = sum / static_cast<double>(errors.size());
-    const std::size_t rank = (errors.size() * 95) / 100;
-    std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(rank),
-                     errors.end());
-    fidelity.p95_abs_error = errors[std::min(rank, errors.size() - 1)];
-    return fidelity;
+    return summariseErrors(std::move(errors));
 }
 
 double EncodingReport::bitsPerSecond() const {
@@ -566,10 +727,16 @@ EncodingReport encodeStream(const StreamSource& source, const AuTrack& track,
     report.duration_seconds = track.durationSeconds();
     std::vector<std::string> data;
     std::vector<double> data_seconds;
+    // Every packet as sent, and when: for the modelled delay.
+    std::vector<std::string> sent;
+    std::vector<double> sent_seconds;
+    const double first_seconds = track.frameCount() ? track.seconds.front() : 0.0;
     if (settings.mode == StreamMode::Full) {
         for (std::size_t i = 0; i < source.frames.size(); ++i) {
             data.push_back(source.frames[i].packet);
             data_seconds.push_back(track.seconds[i]);
+            sent.push_back(source.frames[i].packet);
+            sent_seconds.push_back(track.seconds[i]);
         }
     } else {
         const std::string accept = acceptPacket(settings.mode, std::nullopt);
@@ -581,9 +748,21 @@ EncodingReport encodeStream(const StreamSource& source, const AuTrack& track,
         report.upstream_bytes += hello.size();
         std::unique_ptr<StreamEncoder> encoder = makeEncoder(settings, track.channels);
         encoder->start({}, std::nullopt);
-        for (std::size_t i = 0; i < track.frameCount(); ++i)
+        sent.push_back(accept);
+        sent_seconds.push_back(first_seconds);
+        for (std::size_t i = 0; i < track.frameCount(); ++i) {
             encoder->push(track.seconds[i], track.values[i], data);
+            while (sent.size() - 1 < data.size()) {
+                sent.push_back(data[sent.size() - 1]);
+                sent_seconds.push_back(track.seconds[i]);
+            }
+        }
         encoder->finish(data);
+        const double last_seconds = track.frameCount() ? track.seconds.back() : 0.0;
+        while (sent.size() - 1 < data.size()) {
+            sent.push_back(data[sent.size() - 1]);
+            sent_seconds.push_back(last_seconds);
+        }
         for (const std::string& packet : data)
             data_seconds.push_back(
                 parseExtensionBody(std::string_view(packet).substr(1, packet.size() - 2))
@@ -606,6 +785,9 @@ EncodingReport encodeStream(const StreamSource& source, const AuTrack& track,
     report.upstream_bytes += report.data_packets * ack.size();
     report.fidelity =
         measureFidelity(track, report.server_bytes, toDuration(track.frameInterval()));
+    report.latency = measurePlayback(track, arrivalsOf(sent, sent_seconds), first_seconds,
+                                     toDuration(track.frameInterval()), settings.tolerance)
+                         .latency;
     return report;
 }
 

@@ -13,11 +13,18 @@
 //    miss the source by more than `tolerance` on some AU at some frame, or `max_interval` has
 //    passed. Each key frame lists the AUs whose interpolation needs a new end value (quantised);
 //    an AU the player can hold within the tolerance is left out.
+//  - live: causal, for calls. At each frame the encoder asks what the player would show from the
+//    live frames it already has (LivePredictor: hold, or a line through an AU's last two samples
+//    where that erred less) and sends a timed frame at once when some AU would miss by more than
+//    `tolerance`, with every AU that misses by more than half of it (quantised). The player shows
+//    each frame on arrival and predicts between them, so the face is behind the source by the
+//    network alone. At most `max_interval` passes without a packet (an empty one if need be).
 //
 // The encoders are live: they see one frame at a time, as the server paces them, and keep a model
 // of what the player holds that is built by applying their own packets with the player's rule
-// (applyChanges). The keyframes encoder decides a key frame when the next frame does not fit, so
-// its packets leave one frame after their time.
+// (applyChanges; the live encoder: the player's own LivePredictor). The keyframes encoder decides
+// a key frame when the next frame does not fit, so its packets leave one frame after their time;
+// the others send a frame's packet as they are given the frame.
 
 #include <cstddef>
 #include <memory>
@@ -30,6 +37,7 @@
 #include "stream/clock.hpp"
 #include "stream/extension.hpp"
 #include "stream/field_problem.hpp"
+#include "stream/live_prediction.hpp"
 #include "stream/source.hpp"
 
 namespace facsimile::stream {
@@ -66,9 +74,10 @@ AuTrack trackOf(const StreamSource& source, std::vector<double> seconds);
 
 struct EncoderSettings {
     StreamMode mode = StreamMode::Full;
-    double tolerance = 0.1;     ///< keyframes: largest miss allowed, intensity units (0..1]
+    double tolerance = 0.1;     ///< keyframes, live: largest miss allowed, intensity units (0..1]
     int step_hundredths = 2;    ///< changes, keyframes: quantisation step, 1..100 hundredths
-    double max_interval = 0.5;  ///< keyframes: seconds between key frames at most, (0, 60]
+    double max_interval = 0.5;  ///< keyframes: seconds between key frames at most, (0, 60];
+                                ///< live: seconds between packets at most
 
     static constexpr double kMaxIntervalSeconds = 60.0;
 };
@@ -83,6 +92,7 @@ enum class ServerField {
     MaxClients,
     Threads,
     AckTimeout,
+    Coalesce,
     Mode,
     Tolerance,
     Step,
@@ -104,7 +114,7 @@ std::vector<ServerProblem> validate(const EncoderSettings& settings);
 void applyChanges(std::vector<facs::AuActivation>& state,
                   const std::vector<facs::AuActivation>& changes);
 
-/// The live encoder of one connection in the changes or keyframes mode. Not thread-safe.
+/// The live encoder of one connection in the changes, keyframes or live mode. Not thread-safe.
 class StreamEncoder {
   public:
     virtual ~StreamEncoder() = default;
@@ -125,7 +135,7 @@ class StreamEncoder {
     virtual void finish(std::vector<std::string>& out) = 0;
 };
 
-/// An encoder for `settings.mode` (changes or keyframes) over `channels` (more are added as
+/// An encoder for `settings.mode` (changes, keyframes or live) over `channels` (more are added as
 /// AU-set frames bring them). Throws std::invalid_argument for Full (paper packets need no
 /// encoder) or invalid settings.
 std::unique_ptr<StreamEncoder> makeEncoder(const EncoderSettings& settings,
@@ -156,16 +166,20 @@ class StreamDecoder {
     /// DecodeError for a second accept.
     void accept(const ExtensionPacket& packet);
     /// A timed frame: its AUs change the set; the transition lasts from the previous timed frame's
-    /// time (or the accept's base) to its own, 0 for the first without a base. Throws DecodeError
-    /// before an accept of changes or keyframes, or when its time is before the previous one; the
-    /// set is then unchanged.
+    /// time (or the accept's base) to its own, 0 for the first without a base. Live: its AUs are
+    /// new samples for predictor(), the set is what it predicts at the frame's time, and the
+    /// transition is 0 (shown on arrival). Throws DecodeError before an accept of an extension,
+    /// or when its time is before the previous one; the set is then unchanged.
     KeyFrame timed(const ExtensionPacket& packet);
 
     /// The mode the server accepted; nullopt before an accept.
     std::optional<StreamMode> mode() const { return mode_; }
     const std::vector<facs::AuActivation>& holds() const { return state_; }
+    /// Live: what the player shows between live frames (empty before the first).
+    const LivePredictor& predictor() const { return predictor_; }
 
   private:
+    LivePredictor predictor_;
     Clock::duration paper_duration_;
     std::optional<StreamMode> mode_;
     std::optional<double> last_seconds_;
@@ -178,6 +192,20 @@ struct Fidelity {
     double max_abs_error{0.0};
     double p95_abs_error{0.0};
     std::size_t samples{0};  ///< frames x channels
+};
+
+/// The Fidelity of |played - source| values (frames x channels).
+Fidelity summariseErrors(std::vector<double> errors);
+
+/// Source frames' delays to the face, in seconds.
+struct Latency {
+    double p50_seconds{0.0};
+    double p95_seconds{0.0};
+    double max_seconds{0.0};
+    std::size_t frames{0};  ///< frames the face came within the tolerance of
+    std::size_t unreached{
+        0};  ///< frames it did not, within kSearchSeconds of being due (playback_model.hpp)
+    static constexpr double kSearchSeconds = 2.0;
 };
 
 /// Plays `server_bytes` (everything a server sent, as on the wire) through the player's own
@@ -202,6 +230,9 @@ struct EncodingReport {
     std::size_t upstream_bytes{0};
     double max_key_interval_seconds{0.0};  ///< longest gap between data packets' times
     Fidelity fidelity;
+    /// Modelled glass to glass (measurePlayback): each packet arrives as the server sends it,
+    /// a frame's delay measured against `settings.tolerance` in every mode.
+    Latency latency;
     std::string server_bytes;  ///< the whole stream as sent
 
     std::size_t packets() const { return data_packets + control_packets; }

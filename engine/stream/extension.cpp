@@ -58,12 +58,15 @@ std::string_view streamModeName(StreamMode mode) {
             return "changes";
         case StreamMode::Keyframes:
             return "keyframes";
+        case StreamMode::Live:
+            return "live";
     }
     return "full";
 }
 
 std::optional<StreamMode> parseStreamMode(std::string_view text) {
-    for (StreamMode mode : {StreamMode::Full, StreamMode::Changes, StreamMode::Keyframes})
+    for (StreamMode mode :
+         {StreamMode::Full, StreamMode::Changes, StreamMode::Keyframes, StreamMode::Live})
         if (text == streamModeName(mode)) return mode;
     return std::nullopt;
 }
@@ -100,8 +103,8 @@ ExtensionPacket parseExtensionBody(std::string_view body) {
         const std::string_view name = rest.substr(0, at);
         const std::optional<StreamMode> mode = parseStreamMode(name);
         if (!mode)
-            throw facs::NotationError(
-                1, "unknown stream mode '" + std::string(name) + "' (full, changes or keyframes)");
+            throw facs::NotationError(1, "unknown stream mode '" + std::string(name) +
+                                             "' (full, changes, keyframes or live)");
         packet.mode = *mode;
         if (at != std::string_view::npos)
             packet.seconds = parseSeconds(rest.substr(at + 1), at + 2);

@@ -32,9 +32,9 @@
 namespace facsimile::stream {
 
 /// What a server sends after the negotiation. Full is the paper's: every frame, absolute.
-enum class StreamMode { Full, Changes, Keyframes };
+enum class StreamMode { Full, Changes, Keyframes, Live };
 
-/// "full", "changes", "keyframes".
+/// "full", "changes", "keyframes", "live".
 std::string_view streamModeName(StreamMode mode);
 /// The mode named `text`, or nullopt.
 std::optional<StreamMode> parseStreamMode(std::string_view text);

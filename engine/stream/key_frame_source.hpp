@@ -28,6 +28,7 @@
 
 #include "facs/notation.hpp"
 #include "stream/clock.hpp"
+#include "stream/live_prediction.hpp"
 #include "stream/player_settings.hpp"
 #include "stream/session_journal.hpp"
 
@@ -42,6 +43,10 @@ struct KeyFrame {
     std::size_t bytes{0};
     Clock::duration duration{};      ///< the transition into it
     std::uint64_t packet_number{0};  ///< its data packet on the connection, from 1
+    /// Live frames: what the player predicts from this frame on, until the next one, and the
+    /// frame's source time (the controller maps source time to its clock on arrival).
+    std::optional<LivePredictor> live;
+    double source_seconds{0.0};
 };
 
 /// The bounded handoff from a source's thread (the only producer) to the playback controller

@@ -58,6 +58,10 @@ std::string_view playerFieldName(PlayerField field) {
             return "extensions";
         case PlayerField::SilenceTimeout:
             return "silence timeout";
+        case PlayerField::AckEvery:
+            return "ack every";
+        case PlayerField::AckDelay:
+            return "ack delay";
         case PlayerField::Library:
             return "AU library";
         case PlayerField::Continuation:
@@ -105,11 +109,20 @@ std::vector<SettingsProblem> validate(const PlayerSettings& settings) {
                     " s is outside 0.." +
                     shortestNumber(PlayerSettings::kMaxSilenceTimeoutSeconds) +
                     " s (0 never times out)");
+    if (settings.ack_every < 1 || settings.ack_every > PlayerSettings::kMaxAckEvery)
+        problem(PlayerField::AckEvery,
+                outside(settings.ack_every, 1, PlayerSettings::kMaxAckEvery, " packets"));
+    if (!(settings.ack_delay_seconds > 0.0 &&
+          settings.ack_delay_seconds <= PlayerSettings::kMaxAckDelaySeconds))
+        problem(PlayerField::AckDelay,
+                shortestNumber(std::clamp(settings.ack_delay_seconds, -1e9, 1e9)) +
+                    " s is outside (0, " + shortestNumber(PlayerSettings::kMaxAckDelaySeconds) +
+                    "] s");
     for (StreamMode mode : settings.extensions)
         if (mode == StreamMode::Full)
             problem(PlayerField::Extensions,
-                    "'full' is the paper's protocol, not an extension to offer (offer changes or "
-                    "keyframes)");
+                    "'full' is the paper's protocol, not an extension to offer (offer changes, "
+                    "keyframes or live)");
     return problems;
 }
 
@@ -200,6 +213,7 @@ class Player::Impl {
                     current_name = key->name;
                     current_bytes = key->bytes;
                     current_refined = key->refined;
+                    takeLive(*key, now);
                     return Transition{std::move(key->muscles), key->duration};
                 };
                 const TransitionChain::Reached reached =
@@ -212,6 +226,7 @@ class Player::Impl {
                     };
                 chain.advance(now, next, reached);
                 frame.activations = chain.values();
+                showPrediction(now);
                 frame.progress = chain.progress();
             }
             frame.current_frame_state = chain.interpolating() ? 1 : 0;
@@ -226,6 +241,40 @@ class Player::Impl {
         });
         if (drained && !stop_requested) source->handoffDrained();
         return frame;
+    }
+
+    /// A live frame: from now on the face follows its prediction, on a clock that maps the
+    /// frame's source time to the moment it was taken (the earliest such mapping holds, so a
+    /// frame that comes late is shown late, not the stream slowed).
+    void takeLive(const KeyFrame& key, Clock::time_point now) {
+        if (!key.live) {
+            live.reset();
+            return;
+        }
+        live = key.live;
+        const Clock::time_point zero = now - std::chrono::round<Clock::duration>(
+                                                 std::chrono::duration<double>(key.source_seconds));
+        live_zero = live_zero ? std::min(*live_zero, zero) : zero;
+        predicted_aus.clear();
+    }
+
+    /// Live: between frames the face shows what the predictor says for now (the AU set evaluated
+    /// through the library as a received frame is), while some AU is extrapolated.
+    void showPrediction(Clock::time_point now) {
+        if (!live || !live_zero) return;
+        const double source = secondsBetween(*live_zero, now);
+        if (!live->moving(source) && predicted_aus.empty()) return;
+        std::vector<facs::AuActivation> aus = live->at(source);
+        if (aus != predicted_aus) {
+            predicted_aus = aus;
+            try {
+                predicted_muscles = prediction_evaluator.evaluate(std::move(aus)).key.muscles;
+            } catch (const std::exception&) {
+                return;  // the reader evaluated the same AUs on arrival and logged why not
+            }
+        }
+        if (predicted_muscles.size() == frame.activations.size())
+            frame.activations = predicted_muscles;
     }
 
     void fillIn(const SessionJournal::State& s, PlayerSnapshot& into) const {
@@ -273,6 +322,12 @@ class Player::Impl {
     std::string current_name;
     std::string current_refined;
     std::size_t current_bytes = 0;
+    // Live prediction between frames.
+    std::optional<LivePredictor> live;
+    std::optional<Clock::time_point> live_zero;  ///< the controller's time of source time 0
+    std::vector<facs::AuActivation> predicted_aus;
+    std::vector<float> predicted_muscles;
+    KeyFrameEvaluator prediction_evaluator{settings, resources};
 };
 
 Player::Player(PlayerSettings settings, PlayerResources resources, const Clock& clock)

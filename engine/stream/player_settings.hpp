@@ -47,8 +47,16 @@ struct PlayerSettings {
     /// without a word, which TCP alone may not notice for hours): the session fails and plays what
     /// it has. 0 never. Raise it for a server paced slower than one packet per timeout.
     double silence_timeout_seconds = 10.0;
+    /// Acknowledge every `ack_every` data packets, together in one segment (docs/protocol.md
+    /// "Headers"); 1 acknowledges each at once, the paper's behaviour. An acknowledgement is held
+    /// at most `ack_delay_seconds`, and never past a control code, so a server whose window is
+    /// smaller than `ack_every` is slowed, never stalled. 1..kMaxAckEvery.
+    int ack_every = 1;
+    double ack_delay_seconds = 0.1;  ///< (0, kMaxAckDelaySeconds]
 
     static constexpr int kMaxBufferSize = 10000;
+    static constexpr int kMaxAckEvery = 64;
+    static constexpr double kMaxAckDelaySeconds = 1.0;
     static constexpr double kMaxSilenceTimeoutSeconds = 3600.0;
 
     /// Receiver fill at or below which a paused reader resumes: buffer_size x threshold / 100,
@@ -71,6 +79,8 @@ enum class PlayerField {
     Link,
     Extensions,
     SilenceTimeout,
+    AckEvery,
+    AckDelay,
     Library,       ///< PlayerResources::library
     Continuation,  ///< SessionContinuation::activations
 };

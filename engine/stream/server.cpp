@@ -85,6 +85,12 @@ std::vector<ServerProblem> validate(const ServerSettings& settings) {
                                              " is outside 0.." +
                                              shortestNumber(ServerSettings::kMaxAckTimeoutSeconds) +
                                              " seconds (0 never times out)");
+    if (!(settings.coalesce_seconds >= 0.0 &&
+          settings.coalesce_seconds <= ServerSettings::kMaxCoalesceSeconds))
+        problem(ServerField::Coalesce,
+                shortestNumber(std::clamp(settings.coalesce_seconds, -1e9, 1e9)) +
+                    " is outside 0.." + shortestNumber(ServerSettings::kMaxCoalesceSeconds) +
+                    " seconds (0 writes each packet at once)");
     if (settings.encoding.mode != StreamMode::Full)
         for (ServerProblem& encoding : validate(settings.encoding))
             problems.push_back(std::move(encoding));
@@ -224,7 +230,8 @@ class Session : public std::enable_shared_from_this<Session> {
           socket_(std::move(socket)),
           pace_timer_(worker.io),
           linger_timer_(worker.io),
-          ack_timer_(worker.io) {
+          ack_timer_(worker.io),
+          coalesce_timer_(worker.io) {
         status_.id = id;
         asio::error_code ec;
         const tcp::endpoint remote = socket_.remote_endpoint(ec);
@@ -255,6 +262,7 @@ class Session : public std::enable_shared_from_this<Session> {
         pace_timer_.cancel();
         linger_timer_.cancel();
         ack_timer_.cancel();
+        coalesce_timer_.cancel();
         socket_.shutdown(tcp::socket::shutdown_both, ignored);
         socket_.close(ignored);
         server_.forget(worker_, shared_from_this());
@@ -632,6 +640,26 @@ class Session : public std::enable_shared_from_this<Session> {
 
     void write() {
         if (writing_ || outgoing_.empty() || closed_) return;
+        if (server_.settings.coalesce_seconds > 0.0) {
+            // Hold what is queued for the budget from the first of it, then write it all at once.
+            if (!coalesce_due_) {
+                coalesce_due_ = std::chrono::steady_clock::now() +
+                                secondsToDuration(server_.settings.coalesce_seconds);
+                coalesce_timer_.expires_at(*coalesce_due_);
+                coalesce_timer_.async_wait([self = shared_from_this()](asio::error_code ec) {
+                    if (ec || self->closed_) return;
+                    self->coalesce_ready_ = true;
+                    self->write();
+                });
+            }
+            if (!coalesce_ready_) return;
+            coalesce_due_.reset();
+            coalesce_ready_ = false;
+            std::string together;
+            for (const std::string& bytes : outgoing_) together += bytes;
+            outgoing_.clear();
+            outgoing_.push_back(std::move(together));
+        }
         writing_ = true;
         asio::async_write(
             socket_, asio::buffer(outgoing_.front()),
@@ -670,6 +698,9 @@ class Session : public std::enable_shared_from_this<Session> {
     asio::steady_timer pace_timer_;
     asio::steady_timer linger_timer_;
     asio::steady_timer ack_timer_;
+    asio::steady_timer coalesce_timer_;
+    std::optional<SteadyTime> coalesce_due_;   ///< queued packets are written together then
+    bool coalesce_ready_ = false;              ///< the budget has run out: write now
     std::optional<SteadyTime> waiting_since_;  ///< owes an acknowledgement since then
     PacketAssembler assembler_{Sender::Client};
     std::array<char, 512> buffer_{};

@@ -54,9 +54,9 @@ struct ServerSettings {
     bool loop = false;               ///< start the source again instead of sending {-2}
     std::optional<double> rate_hz;   ///< fixed pace in packets per second; overrides timestamps
     int window = 1;                  ///< packets a client may have unacknowledged, 1..kMaxWindow
-    /// The extension mode (changes, keyframes) and its settings, for clients whose hello offers
-    /// it; everyone else gets the paper's packets. Full (the default) never leaves the paper.
-    /// Needs a timed source or `rate_hz`.
+    /// The extension mode (changes, keyframes, live) and its settings, for clients whose hello
+    /// offers it; everyone else gets the paper's packets. Full (the default) never leaves the
+    /// paper. Needs a timed source or `rate_hz`.
     EncoderSettings encoding;
 
     /// I/O threads; clients are spread over them in turn as they connect, each served wholly by
@@ -68,8 +68,13 @@ struct ServerSettings {
     /// (hung, or its host gone) and closed, freeing its slot; 0 never. A paused client is never
     /// timed out: its silence is flow control.
     double ack_timeout_seconds = 60.0;
+    /// Packets for a client are held up to this long and written together, one segment for
+    /// all (docs/protocol.md "Headers"): fewer TCP/IP headers for at most this much more delay.
+    /// 0 writes each at once. Only packets the window lets out together can share a segment.
+    double coalesce_seconds = 0.0;
 
     static constexpr int kMaxWindow = 1000;
+    static constexpr double kMaxCoalesceSeconds = 1.0;
     static constexpr double kMinRateHz = 0.001;
     static constexpr double kMaxRateHz = 10000.0;
     static constexpr int kMaxClients = 10000;

@@ -350,6 +350,10 @@ class TcpReader final : public KeyFrameSource {
         key.bytes = event.bytes;
         key.duration = decoded.duration;
         key.packet_number = data_packets_seen_;
+        if (decoder_.mode() == StreamMode::Live && decoded.seconds) {
+            key.live = decoder_.predictor();
+            key.source_seconds = *decoded.seconds;
+        }
         // Packets that came in one read with an earlier one were already waiting: 0.
         const double receive_seconds =
             std::max(0.0, std::chrono::duration<double>(arrival - expect_since_).count());
@@ -429,8 +433,44 @@ class TcpReader final : public KeyFrameSource {
             std::chrono::milliseconds(settings_.speed_ms));
     }
 
+    /// Acknowledgements are held until ack_every of them are owed (or ack_delay passes, or
+    /// another control code goes out, which must not overtake them), then sent together.
     void send(ControlCode code) {
         if (phase_ != ReaderPhase::Streaming) return;
+        if (code == ControlCode::Ack) {
+            ++acks_held_;
+            if (acks_held_ < static_cast<std::size_t>(settings_.ack_every)) {
+                watchAckDelay();
+                return;
+            }
+            flushAcks();
+            return;
+        }
+        flushAcks();
+        sendNow(code, 1);
+    }
+
+    void flushAcks() {
+        if (acks_held_ == 0 || phase_ != ReaderPhase::Streaming) return;
+        const std::size_t count = std::exchange(acks_held_, 0);
+        sendNow(ControlCode::Ack, count);
+    }
+
+    /// At most ack_delay after an acknowledgement was held, what is held goes out. The timer is
+    /// not cancelled by an earlier flush: it then flushes what was held since, sooner still.
+    void watchAckDelay() {
+        if (ack_timer_armed_) return;
+        ack_timer_armed_ = true;
+        ack_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(settings_.ack_delay_seconds)));
+        ack_timer_.async_wait([this](asio::error_code ec) {
+            ack_timer_armed_ = false;
+            if (!ec) flushAcks();
+        });
+    }
+
+    /// `count` copies of `code` in one write (one segment with TCP_NODELAY).
+    void sendNow(ControlCode code, std::size_t count) {
         const std::string_view packet = controlPacket(code);
         // An acknowledgement or a resume lets the server send: the next receive time runs from
         // here. After a resume the server may speak again: the silence timeout runs from here.
@@ -438,12 +478,15 @@ class TcpReader final : public KeyFrameSource {
             expect_since_ = std::chrono::steady_clock::now();
         if (code == ControlCode::Resume) last_heard_ = expect_since_;
         journal_.change([&](SessionJournal::State& s) {
-            s.counters.bytes_sent += packet.size();
-            if (code == ControlCode::Ack) ++s.counters.acks_sent;
-            s.log(LogDirection::Sent, LogKind::Control, std::string(packet));
+            s.counters.bytes_sent += packet.size() * count;
+            if (code == ControlCode::Ack) s.counters.acks_sent += count;
+            for (std::size_t i = 0; i < count; ++i)
+                s.log(LogDirection::Sent, LogKind::Control, std::string(packet));
             if (code == ControlCode::Resume) s.last_heard = last_heard_;
         });
-        outgoing_.emplace_back(packet);
+        std::string bytes;
+        for (std::size_t i = 0; i < count; ++i) bytes += packet;
+        outgoing_.push_back(std::move(bytes));
         if (outgoing_.size() > kMaxOutgoing) {
             fail("the server has stopped reading: " + std::to_string(outgoing_.size()) +
                  " control packets are waiting to be sent");
@@ -494,6 +537,7 @@ class TcpReader final : public KeyFrameSource {
         socket_.close(ignored);
         stop_timer_.cancel();
         silence_timer_.cancel();
+        ack_timer_.cancel();
     }
 
     /// Connection failed or died: play what there is, report why.
@@ -558,6 +602,7 @@ class TcpReader final : public KeyFrameSource {
     asio::steady_timer connect_timer_{io_};
     asio::steady_timer stop_timer_{io_};
     asio::steady_timer silence_timer_{io_};
+    asio::steady_timer ack_timer_{io_};
     ReaderPhase phase_ = ReaderPhase::Connecting;
     std::deque<KeyFrame> receiver_;  ///< the Receiver buffer, at most Buffer Size
     bool paused_ = false;            ///< {-1} sent, no {-3} since
@@ -577,6 +622,8 @@ class TcpReader final : public KeyFrameSource {
     bool writing_ = false;
     bool processing_pending_ = false;
     bool silence_timer_armed_ = false;
+    bool ack_timer_armed_ = false;
+    std::size_t acks_held_ = 0;  ///< acknowledgements owed, not yet sent (ack_every)
 };
 
 }  // namespace

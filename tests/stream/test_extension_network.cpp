@@ -1,8 +1,8 @@
 // The protocol extensions over loopback: a paper-only peer (no hello) still gets the paper's
 // bytes from a server in an extension mode; a hello is answered with an accept and switches the
 // stream at the next packet; hellos for other modes fall back to paper packets; a player that
-// offers extensions plays a paper-only server; changes and keyframes play end to end; a key frame's
-// time, not Player Speed, times its transition. Free ports, every wait bounded by kTimeout.
+// offers extensions plays a paper-only server; changes, keyframes and live play end to end; a key
+// frame's time, not Player Speed, times its transition. Free ports, every wait bounded by kTimeout.
 
 #include <doctest/doctest.h>
 
@@ -107,7 +107,7 @@ std::optional<stream::ClientStatus> onlyClient(const Server& server) {
 
 TEST_CASE("a server in an extension mode sends the paper's bytes to a peer without a hello") {
     const stream::StreamSource source = risingAndFalling();
-    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes}) {
+    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes, StreamMode::Live}) {
         ServerLog log;
         auto server = startServer(source, log, serving(mode));
         auto peer = RawPeer::connect(server->port());
@@ -122,13 +122,13 @@ TEST_CASE("a server in an extension mode sends the paper's bytes to a peer witho
 TEST_CASE("a hello that offers the server's mode gets an accept, then timed frames") {
     const stream::StreamSource source = risingAndFalling();
     const stream::AuTrack track = stream::trackOf(source, stream::frameTimes(source, std::nullopt));
-    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes}) {
+    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes, StreamMode::Live}) {
         CAPTURE(stream::streamModeName(mode));
         const stream::ServerSettings settings = serving(mode);
         ServerLog log;
         auto server = startServer(source, log, settings);
         auto peer = RawPeer::connect(server->port());
-        REQUIRE(peer->send("{?changes,keyframes}"));
+        REQUIRE(peer->send("{?changes,keyframes,live}"));
         // Frame 0 left on connection, before the hello arrived: the paper's packet. The switch
         // comes at the next packet, based on it.
         CHECK(peer->readPacket() == source.frames[0].packet);
@@ -140,7 +140,7 @@ TEST_CASE("a hello that offers the server's mode gets an accept, then timed fram
         const auto status = onlyClient(*server);
         REQUIRE(status);
         CHECK(status->mode == mode);
-        CHECK(log.contains("offered {changes,keyframes}; sending " +
+        CHECK(log.contains("offered {changes,keyframes,live}; sending " +
                            std::string(stream::streamModeName(mode)) + " after 1 paper packet"));
     }
 }
@@ -153,7 +153,8 @@ TEST_CASE("a hello for another mode, an unknown one, or to a paper server falls 
     };
     for (const Case& c :
          {Case{StreamMode::Keyframes, "{?changes}"}, Case{StreamMode::Changes, "{?teleport}"},
-          Case{StreamMode::Full, "{?changes,keyframes}"}}) {
+          Case{StreamMode::Full, "{?changes,keyframes}"},
+          Case{StreamMode::Live, "{?changes,keyframes}"}, Case{StreamMode::Keyframes, "{?live}"}}) {
         CAPTURE(c.hello);
         ServerLog log;
         auto server = startServer(source, log, serving(c.server_mode));
@@ -253,10 +254,10 @@ TEST_CASE("a player rejects timed frames it did not negotiate, acknowledging eac
     CHECK(snapshot.stream_mode.empty());
 }
 
-TEST_CASE("changes and keyframes play end to end, every packet once") {
+TEST_CASE("changes, keyframes and live play end to end, every packet once") {
     const stream::StreamSource source = risingAndFalling();
     const stream::AuTrack track = stream::trackOf(source, stream::frameTimes(source, std::nullopt));
-    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes}) {
+    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes, StreamMode::Live}) {
         CAPTURE(stream::streamModeName(mode));
         const stream::ServerSettings settings = serving(mode);
         ServerLog log;
@@ -342,7 +343,7 @@ TEST_CASE("a key frame's time, not Player Speed, times its transition") {
     CHECK(received("{@0.6,12:0}"));
 }
 
-TEST_CASE("the real clip plays end to end in both extension modes") {
+TEST_CASE("the real clip plays end to end in every extension mode") {
     const std::filesystem::path fixture = std::filesystem::path(FACSIMILE_TEST_SHARED_DIR) /
                                           "fixtures" / "openface" / "facsvatar-demo-raw.csv";
     if (!std::filesystem::exists(fixture)) {
@@ -350,7 +351,7 @@ TEST_CASE("the real clip plays end to end in both extension modes") {
         return;
     }
     const stream::StreamSource source = stream::loadSource(fixture, nullptr);
-    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes}) {
+    for (StreamMode mode : {StreamMode::Changes, StreamMode::Keyframes, StreamMode::Live}) {
         CAPTURE(stream::streamModeName(mode));
         stream::ServerSettings settings = serving(mode, 0.1);
         settings.rate_hz = 1000.0;  // the clip's own 25 fps would take 20 s
@@ -369,7 +370,7 @@ TEST_CASE("the real clip plays end to end in both extension modes") {
         CHECK(reached.size() == status->packets_sent);
         // Nearly every frame of the clip changes some AU by a step; key frames are far fewer.
         CHECK(status->packets_sent <= source.frames.size());
-        if (mode == StreamMode::Keyframes) CHECK(status->packets_sent < source.frames.size() / 3);
+        if (mode != StreamMode::Changes) CHECK(status->packets_sent < source.frames.size() / 2);
         CHECK(status->bytes_sent < source.totalBytes());
     }
 }

@@ -16,7 +16,7 @@ using stream::NatsStreamDecoder;
 
 namespace {
 
-std::string refusal(const std::string& text) {
+std::string streamRefusal(const std::string& text) {
     try {
         stream::parseNatsAddress(text);
     } catch (const std::invalid_argument& error) {
@@ -63,19 +63,21 @@ TEST_CASE("a nats address names cluster members in order and one subject") {
 }
 
 TEST_CASE("a bad nats address or subject is refused naming what is wrong") {
-    CHECK(refusal("nats://127.0.0.1:4222").find("no subject after the server") !=
+    CHECK(streamRefusal("nats://127.0.0.1:4222").find("no subject after the server") !=
           std::string::npos);
-    CHECK(refusal("nats://127.0.0.1:4222/face.*").find("wildcard") != std::string::npos);
-    CHECK(refusal("nats://127.0.0.1:4222/face.>").find("wildcard") != std::string::npos);
-    CHECK(refusal("nats://127.0.0.1:4222/face alice").find("no spaces") != std::string::npos);
-    CHECK(refusal("nats://127.0.0.1:4222/face..alice").find("none empty") != std::string::npos);
-    CHECK(refusal("nats://127.0.0.1:4222/.face").find("none empty") != std::string::npos);
-    CHECK(refusal("nats:///face").find("no server before the subject") != std::string::npos);
-    CHECK(refusal("nats://a:4222,,b:4222/face").find("an empty server") != std::string::npos);
-    CHECK(refusal("nats://a:99999/face").find("outside 1..65535") != std::string::npos);
+    CHECK(streamRefusal("nats://127.0.0.1:4222/face.*").find("wildcard") != std::string::npos);
+    CHECK(streamRefusal("nats://127.0.0.1:4222/face.>").find("wildcard") != std::string::npos);
+    CHECK(streamRefusal("nats://127.0.0.1:4222/face alice").find("no spaces") != std::string::npos);
+    CHECK(streamRefusal("nats://127.0.0.1:4222/face..alice").find("none empty") !=
+          std::string::npos);
+    CHECK(streamRefusal("nats://127.0.0.1:4222/.face").find("none empty") != std::string::npos);
+    CHECK(streamRefusal("nats:///face").find("no server before the subject") != std::string::npos);
+    CHECK(streamRefusal("nats://a:4222,,b:4222/face").find("an empty server") != std::string::npos);
+    CHECK(streamRefusal("nats://a:99999/face").find("outside 1..65535") != std::string::npos);
     // Every refusal quotes the text and shows the form expected.
-    CHECK(refusal("nats://x/").find("'nats://x/'") != std::string::npos);
-    CHECK(refusal("nats://x/").find("expected nats://HOST:PORT/SUBJECT") != std::string::npos);
+    CHECK(streamRefusal("nats://x/").find("'nats://x/'") != std::string::npos);
+    CHECK(streamRefusal("nats://x/").find("expected nats://HOST:PORT/SUBJECT") !=
+          std::string::npos);
 }
 
 TEST_CASE("the player's address parser knows nats and keeps the subject and the other servers") {
