@@ -191,8 +191,9 @@ void benchGlass(const stream::StreamSource* clip, const BenchArguments& args) {
             " frames at the clip's pace, window " + std::to_string(args.window) + ", ack every " +
             std::to_string(args.ack_every) + ", coalesce " +
             stream::shortestNumber(args.coalesce_ms) + " ms)");
-    std::printf("%-10s %8s %8s %8s %9s %11s %9s %9s %9s %8s\n", "mode", "p50 ms", "p95 ms",
-                "max ms", "payload", "wire b/s", "segs d/u", "mean err", "max err", "unreach");
+    std::printf("%-10s %8s %8s %8s %9s %11s %9s %9s %9s %8s %8s\n", "mode", "p50 ms", "p95 ms",
+                "max ms", "payload", "wire b/s", "segs d/u", "mean err", "max err", "align ms",
+                "unreach");
     for (const std::string& name : splitList(args.modes)) {
         bench::GlassOptions options;
         options.encoding.mode = parseStreamModeArgument(name);
@@ -210,17 +211,18 @@ void benchGlass(const stream::StreamSource* clip, const BenchArguments& args) {
             std::snprintf(segments, sizeof segments, "%llu/%llu",
                           static_cast<unsigned long long>(r.segments->received),
                           static_cast<unsigned long long>(r.segments->sent));
-        std::printf("%-10s %8.1f %8.1f %8.1f %9.0f %11.0f %9s %9.4f %9.4f %8zu\n", name.c_str(),
-                    r.latency.p50_seconds * 1e3, r.latency.p95_seconds * 1e3,
+        std::printf("%-10s %8.1f %8.1f %8.1f %9.0f %11.0f %9s %9.4f %9.4f %8.0f %8zu\n",
+                    name.c_str(), r.latency.p50_seconds * 1e3, r.latency.p95_seconds * 1e3,
                     r.latency.max_seconds * 1e3, r.payloadBitsPerSecond(), wire.value_or(0.0),
                     segments, r.fidelity.mean_abs_error, r.fidelity.max_abs_error,
-                    r.latency.unreached);
+                    r.aligned_delay_seconds * 1e3, r.latency.unreached);
         std::fflush(stdout);
     }
     std::printf(
         "payload: bit/s the server sends. wire: both directions, payload plus %g header bytes on "
         "every TCP segment the client's socket sent or received (kernel counts, pure "
-        "acknowledgements included). segs d/u: segments down/up.\n",
+        "acknowledgements included). segs d/u: segments down/up. Errors: with the face's "
+        "constant delay (align) taken out.\n",
         args.header_bytes);
 }
 

@@ -208,6 +208,7 @@ GlassReport measureGlassToGlass(const stream::StreamSource& clip, const GlassOpt
                                 options.encoding.tolerance);
     report.latency = playback.latency;
     report.fidelity = playback.fidelity;
+    report.aligned_delay_seconds = playback.aligned_delay_seconds;
     return report;
 }
 

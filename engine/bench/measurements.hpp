@@ -171,7 +171,8 @@ struct GlassOptions {
 struct GlassReport {
     GlassOptions options;
     stream::Latency latency;    ///< source frame due -> the played face within the tolerance
-    stream::Fidelity fidelity;  ///< at each frame's due time plus the median delay
+    stream::Fidelity fidelity;  ///< with the constant delay taken out (stream::Playback)
+    double aligned_delay_seconds{0.0};
     double duration_seconds{0.0};
     std::size_t bytes_down{0};    ///< every byte the server sent (accept and {-2} included)
     std::size_t packets_down{0};  ///< data packets

@@ -28,17 +28,11 @@ double percentileOf(std::vector<double> values, double share) {
 
 }  // namespace
 
-PlayedFace::PlayedFace(std::vector<AuChannel> channels, Clock::duration paper_duration,
-                       std::vector<double> paper_seconds)
+PlayedFace::PlayedFace(std::vector<AuChannel> channels, Clock::duration paper_duration)
     : channels_(std::move(channels)),
       decoder_(paper_duration),
       chain_(channels_.size()),
-      paper_seconds_(std::move(paper_seconds)),
       values_(channels_.size(), 0.0f) {}
-
-std::optional<double> PlayedFace::alignment() const {
-    return live_offset_ ? live_offset_ : first_reached_;
-}
 
 void PlayedFace::receive(const WireEvent& event, double arrival_seconds) {
     auto valuesOf = [&](const std::vector<facs::AuActivation>& aus) {
@@ -56,12 +50,7 @@ void PlayedFace::receive(const WireEvent& event, double arrival_seconds) {
             return;
         case WireEvent::Kind::Data: {
             StreamDecoder::KeyFrame key = decoder_.paper(event.expression);
-            const double source =
-                paper_seconds_.empty()
-                    ? 0.0
-                    : paper_seconds_[std::min(papers_, paper_seconds_.size() - 1)];
-            ++papers_;
-            waiting_.push_back({{valuesOf(key.aus), key.duration}, arrival_seconds, source});
+            waiting_.push_back({{valuesOf(key.aus), key.duration}, arrival_seconds});
             return;
         }
         case WireEvent::Kind::Extension:
@@ -79,8 +68,7 @@ void PlayedFace::receive(const WireEvent& event, double arrival_seconds) {
         live_offset_ = live_offset_ ? std::min(*live_offset_, offset) : offset;
         return;
     }
-    waiting_.push_back(
-        {{valuesOf(key.aus), key.duration}, arrival_seconds, key.seconds.value_or(0.0)});
+    waiting_.push_back({{valuesOf(key.aus), key.duration}, arrival_seconds});
 }
 
 const std::vector<float>& PlayedFace::at(double now_seconds) {
@@ -96,13 +84,7 @@ const std::vector<float>& PlayedFace::at(double now_seconds) {
             return std::nullopt;
         return std::move(waiting_[next_waiting_++].transition);
     };
-    const TransitionChain::Reached reached = [&](Clock::time_point, Clock::time_point end,
-                                                 Clock::time_point) {
-        if (!first_reached_)
-            first_reached_ = std::chrono::duration<double>(end.time_since_epoch()).count() -
-                             waiting_.front().source_seconds;
-    };
-    chain_.advance(onClock(now_seconds), next, reached);
+    chain_.advance(onClock(now_seconds), next, {});
     values_ = chain_.values();
     return values_;
 }
@@ -122,7 +104,7 @@ Playback measurePlayback(const AuTrack& track, const std::vector<Arrival>& arriv
     const auto steps = static_cast<std::size_t>(std::ceil((end - start) / kStepSeconds)) + 1;
 
     // The face at every step, as a player sampling every millisecond would show it.
-    PlayedFace face(track.channels, paper_duration, track.seconds);
+    PlayedFace face(track.channels, paper_duration);
     std::vector<float> shown(steps * width);
     std::size_t next_arrival = 0;
     for (std::size_t k = 0; k < steps; ++k) {
@@ -169,19 +151,33 @@ Playback measurePlayback(const AuTrack& track, const std::vector<Arrival>& arriv
     playback.latency.max_seconds =
         delays.empty() ? 0.0 : *std::max_element(delays.begin(), delays.end());
 
-    // Frame i on the player's own alignment; before one is known, when it was due.
-    const std::optional<double> alignment = face.alignment();
-    auto shown_at = [&](std::size_t frame) {
-        return alignment ? track.seconds[frame] + *alignment : due(frame);
+    // The error with the face's constant delay taken out: frame i compared at its due time plus
+    // the one delay, between 0 and the largest measured, at which the mean error is smallest.
+    auto errorsAt = [&](std::size_t offset_steps) {
+        std::vector<double> errors;
+        errors.reserve(track.frameCount() * width);
+        for (std::size_t i = 0; i < track.frameCount(); ++i) {
+            const std::size_t k = std::min(steps - 1, stepAt(due(i)) + offset_steps);
+            for (std::size_t c = 0; c < width; ++c)
+                errors.push_back(
+                    std::abs(static_cast<double>(shown[k * width + c]) - track.values[i][c]));
+        }
+        return errors;
     };
-    std::vector<double> errors;
-    errors.reserve(track.frameCount() * width);
-    for (std::size_t i = 0; i < track.frameCount(); ++i) {
-        const std::size_t k = std::min(steps - 1, stepAt(shown_at(i)));
-        for (std::size_t c = 0; c < width; ++c)
-            errors.push_back(
-                std::abs(static_cast<double>(shown[k * width + c]) - track.values[i][c]));
+    const auto most = static_cast<std::size_t>(
+        std::ceil(playback.latency.max_seconds / kStepSeconds - kSameMoment));
+    std::size_t best = 0;
+    double best_sum = -1.0;
+    for (std::size_t offset = 0; offset <= most; ++offset) {
+        double sum = 0.0;
+        for (double error : errorsAt(offset)) sum += error;
+        if (best_sum < 0.0 || sum < best_sum - kSameMoment) {
+            best_sum = sum;
+            best = offset;
+        }
     }
+    playback.aligned_delay_seconds = static_cast<double>(best) * kStepSeconds;
+    std::vector<double> errors = errorsAt(best);
     playback.fidelity = summariseErrors(std::move(errors));
     return playback;
 }

@@ -27,10 +27,8 @@ namespace facsimile::stream {
 /// The face a player shows, per AU channel. Not thread-safe.
 class PlayedFace {
   public:
-    /// `paper_duration` is Player Speed, the transition into each paper packet;
-    /// `paper_seconds[i]` the source time of the i-th paper packet (the last one for later ones).
-    PlayedFace(std::vector<AuChannel> channels, Clock::duration paper_duration,
-               std::vector<double> paper_seconds);
+    /// `paper_duration` is Player Speed, the transition into each paper packet.
+    PlayedFace(std::vector<AuChannel> channels, Clock::duration paper_duration);
 
     /// A server's event (paper packet, accept, timed frame; control codes are ignored) that
     /// arrived at `arrival_seconds` on the player's clock (non-decreasing). Throws DecodeError
@@ -38,25 +36,18 @@ class PlayedFace {
     void receive(const WireEvent& event, double arrival_seconds);
     /// The values shown at `now_seconds` (at or after every arrival so far).
     const std::vector<float>& at(double now_seconds);
-    /// The player's own alignment of source time to its clock, once known: the first key frame
-    /// reached minus its source time, or (live) the earliest arrival minus source time.
-    std::optional<double> alignment() const;
 
   private:
     struct Waiting {
         Transition transition;
         double arrival{0.0};
-        double source_seconds{0.0};
     };
     std::vector<AuChannel> channels_;
     StreamDecoder decoder_;
     TransitionChain chain_;
-    std::vector<double> paper_seconds_;
-    std::size_t papers_{0};
     std::vector<Waiting> waiting_;
     std::size_t next_waiting_{0};
-    std::optional<double> first_reached_;  ///< end of the first transition minus its source time
-    std::optional<double> live_offset_;    ///< live: arrival - source time, smallest so far
+    std::optional<double> live_offset_;  ///< live: arrival - source time, smallest so far
     std::vector<float> values_;
 };
 
@@ -68,9 +59,11 @@ struct Arrival {
 
 struct Playback {
     Latency latency;
-    /// |shown - source| at each frame's time on the player's own alignment (PlayedFace::
-    /// alignment()): the face with its constant delay taken out, as the viewer sees it.
+    /// |shown - source| with the face's constant delay taken out: each frame compared at its due
+    /// time plus aligned_delay_seconds, the delay (0..the largest measured, in 1 ms steps) at
+    /// which the mean error is smallest.
     Fidelity fidelity;
+    double aligned_delay_seconds{0.0};
 };
 
 /// Plays `arrivals` (in order) through a PlayedFace over `track`'s channels and measures each

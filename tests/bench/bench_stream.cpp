@@ -2,8 +2,9 @@
 // (p50, p99), packets per second for several windows (to a Player, and to a raw client that only
 // acknowledges), and fan-out to 10, 100 and 1000 raw clients receiving the real OpenFace clip at
 // its own 25 fps: the server thread's CPU per client and whether every client keeps up (never
-// more than a frame behind its timestamps). `--smoke` makes every run tiny for ctest. `facsimile
-// bench --only latency,throughput,fanout` measures the same.
+// more than a frame behind its timestamps), and glass to glass in every stream mode (the delay
+// from a source frame to the played face showing it, bits and error). `--smoke` makes every run
+// tiny for ctest. `facsimile bench --only latency,throughput,fanout,glass` measures the same.
 
 #include <cstdio>
 #include <filesystem>
@@ -79,6 +80,32 @@ void fanOut(benchmark::State& state, int clients, std::size_t frames) {
     }
 }
 
+/// Glass to glass (issue #16): the clip at its own pace in one mode, `frames` of it (0: all).
+void glass(benchmark::State& state, stream::StreamMode mode, std::size_t frames) {
+    const stream::StreamSource* clip = realClip();
+    if (!clip) {
+        state.SkipWithError("the OpenFace fixture is absent (../shared/fixtures/openface)");
+        return;
+    }
+    stream::StreamSource source = *clip;
+    if (frames > 1 && frames < source.frames.size()) source.frames.resize(frames);
+    bench::GlassOptions options;
+    options.encoding.mode = mode;
+    options.encoding.tolerance = 0.15;
+    for (auto _ : state) {
+        const bench::GlassReport report = bench::measureGlassToGlass(source, options);
+        state.SetIterationTime(report.duration_seconds);
+        state.counters["p50_ms"] = report.latency.p50_seconds * 1e3;
+        state.counters["p95_ms"] = report.latency.p95_seconds * 1e3;
+        state.counters["max_ms"] = report.latency.max_seconds * 1e3;
+        state.counters["payload_bps"] = report.payloadBitsPerSecond();
+        state.counters["wire_bps"] = report.wireBitsPerSecond().value_or(0.0);
+        state.counters["mean_err"] = report.fidelity.mean_abs_error;
+        if (report.latency.frames + report.latency.unreached != source.frames.size())
+            state.SkipWithError("not every frame was measured");
+    }
+}
+
 }  // namespace
 
 void registerBenchmarks(bool smoke) {
@@ -100,6 +127,12 @@ void registerBenchmarks(bool smoke) {
         const std::string name = "stream/fanout/clients:" + std::to_string(clients);
         once(benchmark::RegisterBenchmark(name.c_str(), fanOut, clients,
                                           std::size_t{smoke ? 10u : 0u}));
+    }
+    for (stream::StreamMode mode : {stream::StreamMode::Full, stream::StreamMode::Changes,
+                                    stream::StreamMode::Keyframes, stream::StreamMode::Live}) {
+        const std::string name = "stream/glass/" + std::string(stream::streamModeName(mode));
+        once(
+            benchmark::RegisterBenchmark(name.c_str(), glass, mode, std::size_t{smoke ? 25u : 0u}));
     }
 }
 

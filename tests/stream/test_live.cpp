@@ -225,7 +225,7 @@ TEST_CASE("measurePlayback: a stream that arrives later is shown that much later
     CHECK(on_time.latency.max_seconds == 0.0);
     CHECK(delayed.latency.p50_seconds <= 0.025 + 1e-9);
     CHECK(delayed.latency.max_seconds == doctest::Approx(0.025).epsilon(0.05));
-    // On the player's own alignment the late stream is as faithful as the one on time.
+    // With its constant delay taken out, the late stream is as faithful as the one on time.
     CHECK(delayed.fidelity.max_abs_error <= 0.05 + 1e-6);
     CHECK(delayed.fidelity.mean_abs_error == doctest::Approx(on_time.fidelity.mean_abs_error));
 }
