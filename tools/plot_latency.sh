@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The plot of docs/benchmarks.md "Glass to glass": payload bit/s against the p95 delay of every
 # stream mode at equal error. For each largest miss T (0.05, 0.1, 0.15, 0.2): keyframes and live
-# at --tolerance T, changes at --step 2T (its largest miss is half a step). The paper's full
-# stream is one point (no error). Modelled figures (`facsimile encode --json`), deterministic.
+# at --tolerance T, changes at --step 2T (its largest miss is half a step; its delay measured
+# against T too). The paper's full stream is one point (no error; its delay measured against
+# 0.1).
+# Modelled figures (`facsimile encode --json`, pose and gaze included), deterministic.
 #
 # Usage: tools/plot_latency.sh [FACSIMILE] [CLIP] [OUT.png]
 # Needs gnuplot and jq (third_party/install_deps.sh installs them).
@@ -24,12 +26,12 @@ row() {  # MODE FILE ARGS...: one line "delay_ms bits error" from encode --json
   local file="$1"; shift
   "$facsimile" encode "$clip" "$@" --json 2>/dev/null |
     jq -r 'if type == "array" then .[] else . end |
-           "\(.latency_p95_s * 1000) \(.bits_per_second) \(.mean_abs_error) \(.tolerance // .step / 2)"' \
+           "\(.latency_p95_s * 1000) \(.bits_per_second) \(.mean_abs_error) \(.tolerance // ((.step // 0) / 2))"' \
       >>"$file"
 }
 row "$data/full" --mode full
 for t in 0.05 0.1 0.15 0.2; do
-  row "$data/changes" --mode changes --step "$(echo "$t" | awk '{printf "%g", $1 * 2}')"
+  row "$data/changes" --mode changes --tolerance "$t" --step "$(echo "$t" | awk '{printf "%g", $1 * 2}')"
 done
 row "$data/keyframes" --mode keyframes --tolerance 0.05,0.1,0.15,0.2
 row "$data/live" --mode live --tolerance 0.05,0.1,0.15,0.2
@@ -42,7 +44,7 @@ set xlabel "p95 delay from a source frame to the face showing it (ms, modelled)"
 set ylabel "payload (bit/s)"
 set logscale y
 set yrange [500:30000]
-set xrange [-20:600]
+set xrange [-40:1300]
 set grid
 set key top right
 set label "labels: largest miss (AU intensity)" at graph 0.02, graph 0.05

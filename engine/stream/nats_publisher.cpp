@@ -42,6 +42,11 @@ NatsPublisher::NatsPublisher(std::shared_ptr<FrameSource> source, NatsAddress ad
         throw std::invalid_argument(
             "key interval " + shortestNumber(settings_.key_interval_seconds) + " is outside (0, " +
             shortestNumber(NatsPublisherSettings::kMaxKeyIntervalSeconds) + "] seconds");
+    // Subscribers apply deltas as changes; live frames mean samples to predict from.
+    if (settings_.encoding.mode == StreamMode::Live)
+        throw std::invalid_argument(
+            "the live mode is for players connected to the server itself (its frames are "
+            "predicted from); publish with full, changes or keyframes");
     if (settings_.encoding.mode != StreamMode::Full)
         if (const std::vector<ServerProblem> problems = validate(settings_.encoding);
             !problems.empty())

@@ -29,7 +29,8 @@ namespace facsimile::stream {
 inline constexpr auto kLivePollInterval = std::chrono::milliseconds(10);
 
 struct NatsPublisherSettings {
-    /// full: every frame a key; changes, keyframes: deltas of that mode, and keys as below.
+    /// full: every frame a key; changes, keyframes: deltas of that mode, and keys as below;
+    /// live is refused (std::invalid_argument): subscribers do not predict.
     EncoderSettings encoding;
     std::optional<double> rate_hz;  ///< fixed pace; otherwise the source's timestamps
     bool loop = false;              ///< start the source again instead of ending the stream

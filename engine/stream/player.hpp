@@ -12,8 +12,10 @@
 // from the handoff and interpolates linearly from the current muscle values to it over the key
 // frame's duration on the Clock, current_frame_state 1 meanwhile; the end frame becomes the next
 // start frame. Transitions follow each other back to back, so the rate is constant whatever the
-// display's frame rate. Only update() touches the controller; the source never touches rendering,
-// and the Clock is read by the controller's thread only.
+// display's frame rate. Live frames (the live mode) jump at once, and between them update() shows
+// what the frame's LivePredictor says for now, evaluated on the owner's thread. Only update()
+// touches the controller; the source never touches rendering, and the Clock is read by the
+// controller's thread only.
 //
 // A Player runs one session: start() once, then stop() (or requestStop() and later destruction)
 // or the end of the stream; make a new Player to connect again (reconnect() makes one that

@@ -13,7 +13,9 @@
 #include "skip.hpp"
 #include "stream/encoding.hpp"
 #include "stream/extension.hpp"
+#include "stream/frame_source.hpp"
 #include "stream/live_prediction.hpp"
+#include "stream/nats_publisher.hpp"
 #include "stream/playback_model.hpp"
 #include "stream/protocol.hpp"
 #include "stream/source.hpp"
@@ -248,4 +250,17 @@ TEST_CASE("the real clip, live: p95 delay within a frame, under 2 kbit/s, mean m
     settings.mode = StreamMode::Keyframes;
     const stream::EncodingReport keyframes = stream::encodeStream(source, track, settings);
     CHECK(keyframes.latency.p95_seconds > 4 * frame);  // what live removes
+}
+
+TEST_CASE("live is refused for NATS publishing, whose subscribers do not predict") {
+    stream::NatsPublisherSettings publishing;
+    publishing.encoding = liveEncoding(0.1);
+    publishing.rate_hz = 25.0;
+    stream::StreamSource source = stream::parseScript("12\n26\n", "script.txt", nullptr);
+    CHECK_THROWS_WITH_AS(
+        stream::NatsPublisher(std::make_shared<stream::RecordedSource>(std::move(source)),
+                              stream::parseNatsAddress("nats://127.0.0.1:4222/face.live"),
+                              publishing, {}),
+        doctest::Contains("the live mode is for players connected to the server itself"),
+        std::invalid_argument);
 }
