@@ -175,7 +175,20 @@ if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
            COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode keyframes --tolerance 0.05,0.1,0.2)
   set_tests_properties("app: encode prints the curve of bit rate against error" PROPERTIES
                        PASS_REGULAR_EXPRESSION "0\\.05 .*\n *0\\.1 .*\n *0\\.2 ")
-  foreach(mode changes keyframes)
+  # Issue #16: the live mode's goal, modelled (delay, payload, mean miss), and the measured
+  # glass to glass of every mode over loopback (a short run).
+  add_test(NAME "app: encode the real clip live: no delay, under 2 kbit/s, mean miss under 0.05"
+           COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} encode ${OPENFACE_CLIP} --mode live --tolerance 0.15 --json)
+  set_tests_properties("app: encode the real clip live: no delay, under 2 kbit/s, mean miss under 0.05" PROPERTIES
+                       PASS_REGULAR_EXPRESSION "\"bits_per_second\": 1?[0-9]?[0-9]?[0-9]\\.[0-9].*\"mean_abs_error\": 0\\.0[0-4].*\"latency_p95_s\": 0\\.0,")
+  add_test(NAME "app: bench measures glass to glass in every mode"
+           COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} bench --only glass --quick --clip ${OPENFACE_CLIP})
+  set_tests_properties("app: bench measures glass to glass in every mode" PROPERTIES TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "full .*\nchanges .*\nkeyframes .*\nlive ")
+  add_test(NAME "app: bench glass refuses a bad --ack-every"
+           COMMAND ${EXPECT_FAILURE} "--ack-every 0 is outside 1..64" ${FACSIMILE_EXE} bench
+                   --only glass --ack-every 0 --clip ${OPENFACE_CLIP})
+  foreach(mode changes keyframes live)
     add_test(NAME "app: serve and play the real clip in the ${mode} extension"
              COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE} ${OPENFACE_CLIP}
                      --extensions ${mode})
@@ -195,6 +208,12 @@ set_tests_properties("app: encode a script at a rate" PROPERTIES PASS_REGULAR_EX
 add_test(NAME "app: encode says a script needs a rate"
          COMMAND ${EXPECT_FAILURE} "give it a rate (--rate HZ)" ${FACSIMILE_EXE} encode
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode keyframes)
+add_test(NAME "app: encode live refuses a tolerance under half the step"
+         COMMAND ${EXPECT_FAILURE} "below half the quantisation step 0.02" ${FACSIMILE_EXE} encode
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode live --rate 4 --tolerance 0.005)
+add_test(NAME "app: play refuses a bad --ack-every"
+         COMMAND ${EXPECT_FAILURE} "--ack-every 0 packets is outside 1..64" ${FACSIMILE_EXE} play 9999
+                 --ack-every 0)
 add_test(NAME "app: encode refuses an unknown mode"
          COMMAND ${EXPECT_FAILURE} "--mode 'zip'" ${FACSIMILE_EXE} encode
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --mode zip --rate 4)

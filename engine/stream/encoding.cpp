@@ -379,6 +379,8 @@ class LiveEncoder final : public EncoderBase {
     std::optional<double> previous_seconds_;
 };
 
+}  // namespace
+
 std::vector<float> channelValues(const std::vector<AuChannel>& channels,
                                  const std::vector<facs::AuActivation>& aus) {
     std::vector<float> values(channels.size(), 0.0f);
@@ -388,8 +390,6 @@ std::vector<float> channelValues(const std::vector<AuChannel>& channels,
                 values[c] = unit.intensity;
     return values;
 }
-
-}  // namespace
 
 double AuTrack::frameInterval() const {
     if (seconds.size() < 2) return 0.0;

@@ -64,6 +64,11 @@ struct AuTrack {
     std::vector<float> valuesOf(const std::vector<facs::AuActivation>& aus) const;
 };
 
+/// The values of `aus` on `channels` (in their order; 0 where absent; AUs on other channels
+/// ignored).
+std::vector<float> channelValues(const std::vector<AuChannel>& channels,
+                                 const std::vector<facs::AuActivation>& aus);
+
 /// Time of each frame of `source`: `rate_hz` when given (frame i at i / rate), else a timed
 /// source's timestamps. Throws SourceError for an untimed source without a rate.
 std::vector<double> frameTimes(const StreamSource& source, std::optional<double> rate_hz);

@@ -36,12 +36,7 @@ PlayedFace::PlayedFace(std::vector<AuChannel> channels, Clock::duration paper_du
 
 void PlayedFace::receive(const WireEvent& event, double arrival_seconds) {
     auto valuesOf = [&](const std::vector<facs::AuActivation>& aus) {
-        std::vector<float> values(channels_.size(), 0.0f);
-        for (const facs::AuActivation& unit : aus)
-            for (std::size_t c = 0; c < channels_.size(); ++c)
-                if (channels_[c].au == unit.au && channels_[c].side == unit.side)
-                    values[c] = unit.intensity;
-        return values;
+        return channelValues(channels_, aus);
     };
     switch (event.kind) {
         case WireEvent::Kind::Error:

@@ -17,6 +17,7 @@
 #include "stream/interpolation.hpp"
 #include "stream/protocol.hpp"
 #include "stream/source.hpp"
+#include "track_fixture.hpp"
 
 using namespace facsimile;
 using stream::ExtensionPacket;
@@ -47,23 +48,6 @@ stream::AuTrack track12(const std::vector<float>& values) {
         track.values.push_back({values[i]});
     }
     return track;
-}
-
-/// A source whose packets are `track`'s frames, as a timed script.
-stream::StreamSource sourceOf(const stream::AuTrack& track) {
-    stream::StreamSource source;
-    source.origin = "synthetic";
-    source.timed = true;
-    for (std::size_t i = 0; i < track.frameCount(); ++i) {
-        facs::Expression expression;
-        for (std::size_t c = 0; c < track.channels.size(); ++c)
-            if (track.values[i][c] > 0.0f)
-                expression.units.push_back(
-                    {track.channels[c].au, track.values[i][c], track.channels[c].side});
-        source.frames.push_back(
-            {facs::formatPacket(expression), track.seconds[i], static_cast<int>(i + 1)});
-    }
-    return source;
 }
 
 std::vector<std::string> encodeAll(const stream::EncoderSettings& settings,
@@ -340,7 +324,7 @@ TEST_CASE("the transition chain: back to back, late advances catch up, 0 jumps")
 
 TEST_CASE("the paper's full stream at the source's rate plays back exactly") {
     const stream::AuTrack track = track12({0.1f, 0.9f, 0.3f, 0.0f, 0.6f});
-    const stream::StreamSource source = sourceOf(track);
+    const stream::StreamSource source = sourceOfTrack(track);
     stream::EncoderSettings settings;
     const stream::EncodingReport report = stream::encodeStream(source, track, settings);
     CHECK(report.data_packets == 5);

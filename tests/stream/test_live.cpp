@@ -19,6 +19,7 @@
 #include "stream/playback_model.hpp"
 #include "stream/protocol.hpp"
 #include "stream/source.hpp"
+#include "track_fixture.hpp"
 
 using namespace facsimile;
 using stream::StreamMode;
@@ -37,22 +38,6 @@ stream::AuTrack rampAndStepTrack(std::size_t frames = 100) {
         track.values.push_back({smile, jaw});
     }
     return track;
-}
-
-stream::StreamSource trackSource(const stream::AuTrack& track) {
-    stream::StreamSource source;
-    source.origin = "synthetic";
-    source.timed = true;
-    for (std::size_t i = 0; i < track.frameCount(); ++i) {
-        facs::Expression expression;
-        for (std::size_t c = 0; c < track.channels.size(); ++c)
-            if (track.values[i][c] > 0.0f)
-                expression.units.push_back(
-                    {track.channels[c].au, track.values[i][c], track.channels[c].side});
-        source.frames.push_back(
-            {facs::formatPacket(expression), track.seconds[i], static_cast<int>(i + 1)});
-    }
-    return source;
 }
 
 stream::ExtensionPacket acceptOfLive() {
@@ -164,7 +149,8 @@ TEST_CASE("live: a packet at most every max interval, and bad settings name the 
     }
     stream::EncoderSettings settings = liveEncoding(0.1);
     settings.max_interval = 0.5;
-    const stream::EncodingReport report = stream::encodeStream(trackSource(still), still, settings);
+    const stream::EncodingReport report =
+        stream::encodeStream(sourceOfTrack(still), still, settings);
     CHECK(report.max_key_interval_seconds <= 0.5 + 1e-9);
     CHECK(report.data_packets >= 7);  // 3.96 s in gaps of at most 0.5 s
     CHECK(report.fidelity.max_abs_error <= 0.01 + 1e-6);
@@ -181,7 +167,7 @@ TEST_CASE("live: a packet at most every max interval, and bad settings name the 
 
 TEST_CASE("the modelled delay: live shows a frame at once, keyframes a gap later, full a frame") {
     const stream::AuTrack track = rampAndStepTrack();
-    const stream::StreamSource source = trackSource(track);
+    const stream::StreamSource source = sourceOfTrack(track);
     stream::EncoderSettings settings;
     settings.tolerance = 0.05;
     const stream::EncodingReport full = stream::encodeStream(source, track, settings);

@@ -109,7 +109,8 @@ TEST_CASE("RECONNECT on the Network panel continues the face after the server re
 
 TEST_CASE("the stream mode chosen on the panel is offered, and the demo server grants it") {
     ui::SuiteState state(shippedFace(), facs::ShippedData::load());
-    for (const auto mode : {stream::StreamMode::Changes, stream::StreamMode::Keyframes}) {
+    for (const auto mode : {stream::StreamMode::Changes, stream::StreamMode::Keyframes,
+                            stream::StreamMode::Live}) {
         CAPTURE(stream::streamModeName(mode));
         ui::StreamSession session;
         session.encoding.mode = mode;

@@ -58,7 +58,7 @@ TEST_CASE("the Network panel's fields survive a round trip, and bad ones are nam
     CHECK(problem(R"({"mixer": "median"})") ==
           "network.mixer: 'median' is not one of average, maximum");
     CHECK(problem(R"({"stream_mode": "zip"})") ==
-          "network.stream_mode: 'zip' is not one of full, changes, keyframes");
+          "network.stream_mode: 'zip' is not one of full, changes, keyframes, live");
     CHECK(problem(R"({"port": "x"})") == "network.port: must be a number");
     CHECK(problem(R"({"host": 5})") == "network.host: has the wrong type");
     // Numbers beyond what the panel accepts are clamped to it, the Playout within the Receiver.
