@@ -168,7 +168,8 @@ TEST_CASE("NATS: published on node 1 and relayed from nodes 2 and 3 while node 2
             return relay_a->counters().invalid > 0 && relay_b->counters().invalid > 0;
         }));
     }
-    CHECK(log_a.contains("relay face.failover: message 'probe': "));
+    // The relay counts the message before it logs it: wait for the line.
+    CHECK(log_a.waitFor("relay face.failover: message 'probe': "));
 
     // 250 frames at 50 Hz: 5 s.
     const int frames = 250;
