@@ -54,7 +54,10 @@ TEST_CASE("the shipped rig is placed on the head from its landmark file") {
     CHECK(model.rig.placementScale() == doctest::Approx(1.0f).epsilon(1e-4));
     std::size_t attached = 0;
     for (const auto& c : model.rig.channels()) {
-        for (const auto& [field, at] : c.attachments) {
+        for (const auto& attachment : c.attachments) {
+            // Not a structured binding: clang 14 cannot capture one in CAPTURE's lambda.
+            const auto& field = attachment.first;
+            const auto& at = attachment.second;
             CAPTURE(c.name);
             CAPTURE(field);
             const glm::vec3 expected =

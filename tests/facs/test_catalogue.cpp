@@ -106,7 +106,8 @@ TEST_CASE("the shipped catalogue lists every FACS code with its name") {
                                                  {63, "Eyes Up"},
                                                  {64, "Eyes Down"}};
     for (const auto& [au, name] : names) {
-        CAPTURE(au);
+        const int code = au;  // clang 14 cannot capture a structured binding
+        CAPTURE(code);
         CHECK(catalogue.find(au)->name == name);
     }
     CHECK(catalogue.find(12)->muscles == "Zygomaticus major");

@@ -216,7 +216,8 @@ TEST_CASE("saving onto a full disk leaves the old file intact and says why") {
              {std::tuple{AtomicWriteStep::Flush, ENOSPC, "cannot flush"},
               std::tuple{AtomicWriteStep::Flush, EIO, "Input/output error"},
               std::tuple{AtomicWriteStep::Rename, EXDEV, "cannot rename"}}) {
-            CAPTURE(reason);
+            const char* const failure = reason;  // clang 14 cannot capture a structured binding
+            CAPTURE(failure);
             const FaultScope fault([step = step, error = error](AtomicWriteStep at, int) {
                 return at == step ? error : 0;
             });

@@ -366,7 +366,8 @@ TEST_CASE("head and eye AUs compose with every shipped expression, and the rules
             CHECK(result.muscles.at("Eyes_Down") == doctest::Approx(0.4));
             for (const auto& [channel, value] : plain.muscles) {
                 if (channel == "Head_Turn_Left" || channel == "Eyes_Down") continue;
-                CAPTURE(channel);
+                const std::string& channel_name = channel;  // clang 14: no binding in CAPTURE
+                CAPTURE(channel_name);
                 CHECK(result.muscles.at(channel) == doctest::Approx(value));
             }
         }

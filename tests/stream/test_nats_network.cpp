@@ -291,7 +291,8 @@ TEST_CASE(
     CHECK(late.frames.size() < early.frames.size());
     // Every face the late joiner plays is the one the early subscriber played at that time.
     for (const auto& [seconds, packet] : late.frames) {
-        INFO("at " << seconds << " s");
+        const double at_seconds = seconds;  // clang 14 cannot capture a structured binding
+        INFO("at " << at_seconds << " s");
         REQUIRE(early.frames.count(seconds) == 1);
         CHECK(early.frames.at(seconds) == packet);
     }
