@@ -22,6 +22,7 @@
 #include "stream/livelink.hpp"
 #include "stream/livelink_receiver.hpp"
 #include "stream/livelink_recording.hpp"
+#include "stream/openface.hpp"
 
 using namespace net_fixture;
 using namespace facsimile;
@@ -180,11 +181,22 @@ TEST_CASE("arkit mapping: the shipped table maps sides, both-sided actions and r
     // Gaze: the left eye looking out and the right eye looking in both look to the left.
     CHECK(packetOf(mapping, {{"eyeLookOutLeft", 0.4f}, {"eyeLookInRight", 0.6f}}) == "{61C}");
     CHECK(packetOf(mapping, {{"eyeLookInLeft", 0.4f}}) == "{62B}");
-    // Rotations are degrees/180: 15 degrees of yaw is half of the 30 that make a full AU 51.
-    CHECK(packetOf(mapping, {{"headYaw", 15.0f / 180.0f}}) == "{51:0.5}");
+    // Rotations are degrees/180: 20 degrees of yaw is half of the 40 that make a full AU 51 (the
+    // rig's range, so the face turns as far as the phone saw), 15 of eye pitch half of 30.
+    CHECK(packetOf(mapping, {{"headYaw", 20.0f / 180.0f}}) == "{51:0.5}");
     CHECK(packetOf(mapping, {{"headYaw", -45.0f / 180.0f}}) == "{52}");
-    CHECK(packetOf(mapping, {{"headPitch", -25.0f / 180.0f}}) == "{53}");
-    CHECK(packetOf(mapping, {{"rightEyePitch", 12.5f / 180.0f}}) == "{64:0.5}");
+    CHECK(packetOf(mapping, {{"headPitch", -40.0f / 180.0f}}) == "{53}");
+    CHECK(packetOf(mapping, {{"rightEyePitch", 15.0f / 180.0f}}) == "{64:0.5}");
+    // Every rotation row divides by the rig's range for its AUs, as the OpenFace mapping does.
+    for (std::string_view name : stream::liveLinkCurveNames()) {
+        const stream::ArkitRow* row = mapping.find(name);
+        if (!row || row->kind != stream::ArkitRow::Kind::Rotation) continue;
+        const std::string curve(name);
+        CAPTURE(curve);
+        const bool head = row->positive_au >= 51 && row->positive_au <= 58;
+        CHECK(row->full_degrees ==
+              (head ? stream::kHeadRotationFullDegrees : stream::kEyeRotationFullDegrees));
+    }
     // Below the floor, unmapped, unknown: nothing.
     CHECK(packetOf(mapping, {{"jawOpen", 0.04f},
                              {"mouthLeft", 1.0f},
