@@ -12,7 +12,8 @@ CMAKE_FLAGS ?=
 # does not (CMakeLists.txt). Each build folder is configured again when this Makefile changes.
 TEAM_FLAGS = -DFACSIMILE_WERROR=ON
 
-.PHONY: all deps configure build run test test-asan test-tsan package fuzz fidelity clean format
+.PHONY: all deps configure build run test test-normal test-asan build-asan run-asan test-tsan build-tsan \
+	run-tsan package fuzz fidelity clean format
 
 all: build
 
@@ -39,22 +40,22 @@ run: build
 	fi
 	$(BUILD_DIR)/app/facsimile
 
-# Each stage prints the time it starts, so a CI log shows where the time goes
-# (docs/reliability.md).
+# `make test`: the normal tests, the .deb, then every test again under ASan+UBSan and the
+# threaded ones under TSan (docs/reliability.md "Sanitizers and CI time"). A stage that runs tests
+# leaves a core idle much of the time (paced streams, sockets, timeouts), so the next sanitizer
+# build compiles beside it at nice 19, its output held back until it ends (tools/test_stages.sh).
+# Each stage prints when it starts and ends, so a CI log shows where the time goes.
 test: build
-	@echo "test: normal tests start at $$(date +%T)"
+	@MAKE="$(MAKE)" tools/test_stages.sh "$(ASAN_DIR)" "$(TSAN_DIR)"
+
+# The normal tests alone, on the build that `make build` made.
+test-normal: build
 	cd $(BUILD_DIR) && xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS)
-	@echo "test: .deb (CPack, from the same Release build) starts at $$(date +%T)"
-	$(MAKE) package
-	@echo "test: ASan+UBSan stage starts at $$(date +%T)"
-	$(MAKE) test-asan
-	@echo "test: TSan stage starts at $$(date +%T)"
-	$(MAKE) test-tsan
-	@echo "test: every stage passed at $$(date +%T)"
 
 # Every test once more under AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer, in a
 # build of its own (docs/reliability.md). Any report fails the test; leak suppressions, each with
-# its reason, are in tests/sanitizers/lsan.supp.
+# its reason, are in tests/sanitizers/lsan.supp. The OpenGL tests (label gl) append
+# detect_leaks=0 to ASAN_OPTIONS themselves (tests/CMakeLists.txt), so one ctest runs them all.
 ASAN_DIR ?= build-asan
 SANITIZER_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0 \
@@ -64,13 +65,15 @@ $(ASAN_DIR)/CMakeCache.txt: Makefile
 	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address $(TEAM_FLAGS)
 	@touch $@
 
-test-asan: deps $(ASAN_DIR)/CMakeCache.txt
+test-asan: build-asan
+	$(MAKE) --no-print-directory run-asan
+
+build-asan: deps $(ASAN_DIR)/CMakeCache.txt
 	cmake --build $(ASAN_DIR) -j $(JOBS)
+
+run-asan:
 	cd $(ASAN_DIR) && $(SANITIZER_ENV) xvfb-run -a -s "-screen 0 1600x1000x24" \
-	  ctest --output-on-failure -j $(JOBS) -LE gl
-	@echo "test-asan: the OpenGL tests (label gl), with leak detection off (docs/reliability.md)"
-	cd $(ASAN_DIR) && $(SANITIZER_ENV) ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1 \
-	  xvfb-run -a -s "-screen 0 1600x1000x24" ctest --output-on-failure -j $(JOBS) -L gl
+	  ctest --output-on-failure -j $(JOBS)
 
 # The stream tests (threads and sockets) and the suite's tests with a network session (the
 # Network panel and the stream session, tests/ui/test_panel_network.cpp) once more under
@@ -87,8 +90,13 @@ $(TSAN_DIR)/CMakeCache.txt: Makefile
 TSAN_ENV = TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/sanitizers/tsan.supp"
 TSAN_SECOND_SHARD = *test_faults.cpp,*test_extension_network.cpp,*test_network.cpp
 
-test-tsan: deps $(TSAN_DIR)/CMakeCache.txt
+test-tsan: build-tsan
+	$(MAKE) --no-print-directory run-tsan
+
+build-tsan: deps $(TSAN_DIR)/CMakeCache.txt
 	cmake --build $(TSAN_DIR) --target test_stream test_ui -j $(JOBS)
+
+run-tsan:
 	$(TSAN_ENV) $(TSAN_DIR)/tests/test_stream --source-file='$(TSAN_SECOND_SHARD)' & second=$$!; \
 	  $(TSAN_ENV) $(TSAN_DIR)/tests/test_stream --source-file-exclude='$(TSAN_SECOND_SHARD)'; first=$$?; \
 	  wait $$second; second=$$?; \

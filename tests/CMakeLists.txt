@@ -33,16 +33,21 @@ function(facsimile_test name folder)
   endif()
   # A test case whose prerequisite is absent exits with 77 (tests/skip.hpp): ctest says Skipped.
   if(name IN_LIST FACSIMILE_GL_TEST_TARGETS)
-    doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl SKIP_RETURN_CODE 77)
+    doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl SKIP_RETURN_CODE 77
+                           ${FACSIMILE_GL_TEST_ENVIRONMENT})
   else()
     doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES SKIP_RETURN_CODE 77)
   endif()
 endfunction()
 # Tests that open OpenGL (EGL or GLX on Mesa) carry the label `gl`: Mesa unloads its driver when
 # the display is closed, and LeakSanitizer cannot name (so cannot suppress) the two 56-byte
-# blocks the driver leaves behind in it. `make test-asan` runs them without leak detection
-# (docs/reliability.md); everything else is leak-checked.
+# blocks the driver leaves behind in it. Under AddressSanitizer they run without leak detection
+# (the last detect_leaks in ASAN_OPTIONS wins; docs/reliability.md); everything else is
+# leak-checked, all in one ctest run.
 set(FACSIMILE_GL_TEST_TARGETS test_render test_app)
+if(FACSIMILE_SANITIZE STREQUAL "address")
+  set(FACSIMILE_GL_TEST_ENVIRONMENT ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+endif()
 
 facsimile_test(test_face face facsimile_face)
 
@@ -283,6 +288,9 @@ get_property(all_tests DIRECTORY PROPERTY TESTS)
 foreach(test_name ${all_tests})
   if(test_name MATCHES "^app: (render|the suite|bench)" OR test_name MATCHES "^bench: rendering")
     set_property(TEST "${test_name}" APPEND PROPERTY LABELS gl)
+    if(FACSIMILE_GL_TEST_ENVIRONMENT)
+      set_tests_properties("${test_name}" PROPERTIES ${FACSIMILE_GL_TEST_ENVIRONMENT})
+    endif()
   endif()
   # A test matched by its output fails when its command failed (tests/check_exit.sh).
   get_property(pass_pattern TEST "${test_name}" PROPERTY PASS_REGULAR_EXPRESSION)
@@ -293,5 +301,22 @@ foreach(test_name ${all_tests})
   if(FACSIMILE_SANITIZE)
     set_property(TEST "${test_name}" APPEND PROPERTY FAIL_REGULAR_EXPRESSION
                  "ERROR: AddressSanitizer|ERROR: LeakSanitizer|WARNING: ThreadSanitizer|runtime error: ")
+  endif()
+endforeach()
+
+# ctest -j starts the tests of highest COST first, and a clean build has no timings of its own
+# yet, so the longest tests (their seconds under ASan) are named here: started last, they would
+# run alone at the end of the stage.
+set(FACSIMILE_LONG_TESTS
+    "app: bench --quick measures every figure=31"
+    "app: serve and play the real OpenFace clip end to end=21"
+    "bench: rendering, face and suite (smoke)=10"
+    "app: bench measures glass to glass in every mode=8"
+    "bench: stream latency, throughput and fan-out (smoke)=6"
+    "bench: deformation (smoke)=4")
+foreach(entry ${FACSIMILE_LONG_TESTS})
+  string(REGEX MATCH "^(.*)=([0-9]+)$" matched "${entry}")
+  if(TEST "${CMAKE_MATCH_1}")
+    set_tests_properties("${CMAKE_MATCH_1}" PROPERTIES COST ${CMAKE_MATCH_2})
   endif()
 endforeach()
