@@ -94,7 +94,7 @@ test-tsan: build-tsan
 	$(MAKE) --no-print-directory run-tsan
 
 build-tsan: deps $(TSAN_DIR)/CMakeCache.txt
-	cmake --build $(TSAN_DIR) --target test_stream test_ui -j $(JOBS)
+	cmake --build $(TSAN_DIR) --target test_stream test_ui_network -j $(JOBS)
 
 run-tsan:
 	$(TSAN_ENV) $(TSAN_DIR)/tests/test_stream --source-file='$(TSAN_SECOND_SHARD)' & second=$$!; \
@@ -102,7 +102,7 @@ run-tsan:
 	  wait $$second; second=$$?; \
 	  echo "test-tsan: test_stream shards exited $$first and $$second"; \
 	  test $$first -eq 0 && test $$second -eq 0
-	$(TSAN_ENV) $(TSAN_DIR)/tests/test_ui --source-file='*test_panel_network.cpp'
+	$(TSAN_ENV) $(TSAN_DIR)/tests/test_ui_network
 
 # The .deb (CPack, cmake/install.cmake) from the normal build: Release, warnings as errors, so an
 # -O3-only warning cannot come back unseen (the install rules pack the program, its data and docs,

@@ -13,13 +13,9 @@ add_library(facsimile_doctest_main STATIC doctest_main.cpp)
 target_link_libraries(facsimile_doctest_main PUBLIC doctest::doctest)
 facsimile_optimise_test_code(facsimile_doctest_main)
 
-# One doctest executable per engine folder; each test case becomes a ctest entry.
-function(facsimile_test name folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
-  if(NOT sources)
-    return()
-  endif()
-  add_executable(${name} ${sources})
+# What every doctest executable shares: doctest's main(), the libraries under test, the test
+# data folders, and the options below.
+function(facsimile_test_target_options name)
   target_link_libraries(${name} PRIVATE facsimile_doctest_main ${ARGN})
   facsimile_precompile(${name} doctest/doctest.h)
   facsimile_optimise_test_code(${name})
@@ -31,6 +27,16 @@ function(facsimile_test name folder)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${name} PRIVATE -Wno-array-bounds -Wno-stringop-overflow)
   endif()
+endfunction()
+
+# One doctest executable per engine folder; each test case becomes a ctest entry.
+function(facsimile_test name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  facsimile_test_target_options(${name} ${ARGN})
   # A test case whose prerequisite is absent exits with 77 (tests/skip.hpp): ctest says Skipped.
   if(name IN_LIST FACSIMILE_GL_TEST_TARGETS)
     doctest_discover_tests(${name} TEST_PREFIX "${folder}: " PROPERTIES LABELS gl SKIP_RETURN_CODE 77
@@ -83,6 +89,11 @@ if(TARGET test_stream)
 endif()
 facsimile_test(test_render render facsimile_render)
 facsimile_test(test_ui ui facsimile_ui)
+# ThreadSanitizer runs only the suite's network tests of test_ui (Makefile, run-tsan): a target
+# of their own spares the TSan build the other panel tests. Built only when asked for; ctest
+# runs them in test_ui.
+add_executable(test_ui_network EXCLUDE_FROM_ALL ui/test_panel_network.cpp ui/shipped_face.cpp)
+facsimile_test_target_options(test_ui_network facsimile_ui)
 facsimile_test(test_app app facsimile_render)
 if(TARGET test_app)
   target_compile_definitions(test_app PRIVATE FACSIMILE_EXE="$<TARGET_FILE:facsimile>")
