@@ -11,6 +11,18 @@ CMAKE_FLAGS ?=
 # The team's builds treat warnings as errors; a plain `cmake` configure (a user's, a packager's)
 # does not (CMakeLists.txt). Each build folder is configured again when this Makefile changes.
 TEAM_FLAGS = -DFACSIMILE_WERROR=ON
+# Ninja starts a target's compiles while the libraries it links are still being built (Make's
+# generated files wait for them), which keeps both cores busy with one unity batch per target
+# (cmake/compile_time.cmake). A build folder made with another generator is configured afresh.
+GENERATOR ?= Ninja
+define configure_build_dir
+	@if [ -f $(1)/CMakeCache.txt ] && ! grep -qx 'CMAKE_GENERATOR:INTERNAL=$(GENERATOR)' $(1)/CMakeCache.txt; then \
+	  echo "$(1): made with another generator; configuring it afresh for $(GENERATOR)"; \
+	  rm -rf $(1)/CMakeCache.txt $(1)/CMakeFiles; \
+	fi
+	cmake -G "$(GENERATOR)" -S . -B $(1) $(2)
+	@touch $(1)/CMakeCache.txt
+endef
 
 .PHONY: all deps configure build run test test-normal test-asan build-asan run-asan test-tsan build-tsan \
 	run-tsan package fuzz fidelity clean format
@@ -22,8 +34,7 @@ deps:
 	@./third_party/install_deps.sh
 
 $(BUILD_DIR)/CMakeCache.txt: Makefile
-	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(TEAM_FLAGS) $(CMAKE_FLAGS)
-	@touch $@
+	$(call configure_build_dir,$(BUILD_DIR),-DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(TEAM_FLAGS) $(CMAKE_FLAGS))
 
 configure: deps $(BUILD_DIR)/CMakeCache.txt
 
@@ -62,8 +73,7 @@ SANITIZER_ENV = ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 $(ASAN_DIR)/CMakeCache.txt: Makefile
-	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address $(TEAM_FLAGS)
-	@touch $@
+	$(call configure_build_dir,$(ASAN_DIR),-DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=address $(TEAM_FLAGS))
 
 test-asan: build-asan
 	$(MAKE) --no-print-directory run-asan
@@ -81,8 +91,7 @@ run-asan:
 TSAN_DIR ?= build-tsan
 
 $(TSAN_DIR)/CMakeCache.txt: Makefile
-	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread $(TEAM_FLAGS)
-	@touch $@
+	$(call configure_build_dir,$(TSAN_DIR),-DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACSIMILE_SANITIZE=thread $(TEAM_FLAGS))
 
 # Most of test_stream's time is waiting (paced streams, timeouts), so it runs as two processes at
 # once: the files named in TSAN_SECOND_SHARD, and every other file (exclusion: a new test file is

@@ -15,7 +15,11 @@ else()
 endif()
 option(FACSIMILE_PCH "Precompile the heavy third-party headers (doctest, nlohmann-json, asio, CLI11)"
        ${pch_by_default})
-set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+# One translation unit per target (batch size 0): every batch re-parses the same headers and
+# re-generates their inline code, so fewer batches is less work (the ASan build: 420 s of CPU as
+# one batch per target, 452 s in batches of 16, 508 s in batches of 8). The few targets whose
+# single unit would run alone at the end of a build are split (facsimile_unity_split below).
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 0)
 if(FACSIMILE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC exempts only the main file from -Wsubobject-linkage (a class holding a member of an
   # anonymous-namespace type); in a unity build every source is an included file, so a .cpp's
@@ -51,4 +55,15 @@ function(facsimile_precompile target)
     list(TRANSFORM ARGN APPEND ">")
     target_precompile_headers(${target} PRIVATE ${ARGN})
   endif()
+endfunction()
+
+# facsimile_unity_split(target parts): the target's sources in `parts` unity batches instead of
+# one, for the biggest targets (facsimile_stream, test_stream: about 80 s each as one unit under
+# ASan), so that two cores share them rather than one compiling the last of them alone.
+function(facsimile_unity_split target parts)
+  get_target_property(sources ${target} SOURCES)
+  list(FILTER sources INCLUDE REGEX "\\.cpp$")
+  list(LENGTH sources count)
+  math(EXPR batch "(${count} + ${parts} - 1) / ${parts}")
+  set_target_properties(${target} PROPERTIES UNITY_BUILD_BATCH_SIZE ${batch})
 endfunction()

@@ -25,6 +25,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(NATS REQUIRED IMPORTED_TARGET libnats)
 facsimile_layer(facsimile_stream stream facsimile_facs Threads::Threads PkgConfig::NATS
                 PkgConfig::ZMQ)
+facsimile_unity_split(facsimile_stream 2)
 target_compile_definitions(facsimile_stream PUBLIC ASIO_STANDALONE)
 # An atomic of a small struct (the server's std::atomic<std::optional<clockid_t>>) is a call into
 # libatomic with clang, inlined by GCC: link libatomic where the compiler needs it.

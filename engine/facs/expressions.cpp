@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "facs/ascii.hpp"
 #include "facs/json_support.hpp"
 
 namespace facsimile::facs {
@@ -10,36 +11,19 @@ using detail::Json;
 
 namespace {
 
-bool isLetter(char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z');
-}
-bool isDigit(char c) {
-    return c >= '0' && c <= '9';
-}
-bool isSpace(char c) {
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r';
-}
-
-std::string lower(std::string_view text) {
-    std::string result(text);
-    for (char& c : result)
-        if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-    return result;
-}
-
 std::string_view trim(std::string_view text) {
-    while (!text.empty() && isSpace(text.front())) text.remove_prefix(1);
-    while (!text.empty() && isSpace(text.back())) text.remove_suffix(1);
+    while (!text.empty() && ascii::isSpace(text.front())) text.remove_prefix(1);
+    while (!text.empty() && ascii::isSpace(text.back())) text.remove_suffix(1);
     return text;
 }
 
 /// Why `name` cannot name an expression, or "".
 std::string checkName(const std::string& name) {
     if (name.empty()) return "an expression needs a name";
-    if (!isLetter(name.front())) return "a name starts with a letter";
+    if (!ascii::isLetter(name.front())) return "a name starts with a letter";
     if (trim(name) != name) return "a name has no leading or trailing spaces";
     for (char c : name)
-        if (!isLetter(c) && !isDigit(c) && c != '_' && c != '-' && c != ' ')
+        if (!ascii::isLetter(c) && !ascii::isDigit(c) && c != '_' && c != '-' && c != ' ')
             return "a name holds only letters, digits, '_', '-' and spaces";
     try {
         parseExpression(name);
@@ -98,9 +82,9 @@ std::vector<std::string> ExpressionSet::names() const {
 }
 
 const NamedExpression* ExpressionSet::find(std::string_view name) const {
-    const std::string wanted = lower(trim(name));
+    const std::string wanted = ascii::lower(trim(name));
     for (const NamedExpression& entry : entries_)
-        if (lower(entry.name) == wanted) return &entry;
+        if (ascii::lower(entry.name) == wanted) return &entry;
     return nullptr;
 }
 
@@ -154,8 +138,8 @@ Expression ExpressionSet::resolve(std::string_view text) const {
     } catch (const NotationError&) {
         // Two letters in a row never start notation, so the user meant a name.
         const std::size_t start = text.find_first_not_of(" \t\r\n");
-        if (start != std::string_view::npos && start + 1 < text.size() && isLetter(text[start]) &&
-            isLetter(text[start + 1])) {
+        if (start != std::string_view::npos && start + 1 < text.size() &&
+            ascii::isLetter(text[start]) && ascii::isLetter(text[start + 1])) {
             std::string known;
             for (const NamedExpression& entry : entries_)
                 known += (known.empty() ? "" : ", ") + entry.name;

@@ -3,25 +3,16 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "facs/ascii.hpp"
+
 namespace facsimile::facs {
-
-namespace {
-
-std::string lower(std::string_view text) {
-    std::string result(text);
-    for (char& c : result)
-        if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-    return result;
-}
-
-}  // namespace
 
 std::string_view mixerName(MixerKind kind) {
     return kind == MixerKind::Maximum ? "maximum" : "average";
 }
 
 std::optional<MixerKind> parseMixerKind(std::string_view text) {
-    const std::string name = lower(text);
+    const std::string name = ascii::lower(text);
     if (name == "average" || name == "avg") return MixerKind::Average;
     if (name == "maximum" || name == "max") return MixerKind::Maximum;
     return std::nullopt;

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <optional>
 
+#include "facs/ascii.hpp"
 #include "facs/au_key.hpp"
 
 namespace facsimile::facs {
@@ -11,16 +12,6 @@ namespace facsimile::facs {
 namespace {
 
 constexpr std::array<float, 5> kLetterValues{0.2f, 0.4f, 0.6f, 0.8f, 1.0f};
-
-bool isDigit(char c) {
-    return c >= '0' && c <= '9';
-}
-bool isSpace(char c) {
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
-}
-char upper(char c) {
-    return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 'a' + 'A') : c;
-}
 
 std::string describe(char c) {
     if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) {
@@ -83,19 +74,19 @@ class Parser {
         AuActivation unit;
         if (atEnd() || peek() == '+' || peek() == ',') fail(pos_, "empty token");
         const std::size_t side_position = pos_;
-        const char first = upper(peek());
+        const char first = ascii::upper(peek());
         if (first == 'L' || first == 'R') {
             unit.side = first == 'L' ? Side::Left : Side::Right;
             ++pos_;
             skipSpace();
         }
         const std::size_t code_start = pos_;
-        if (atEnd() || !isDigit(peek())) {
+        if (atEnd() || !ascii::isDigit(peek())) {
             if (unit.side != Side::Both) fail(pos_, "expected an AU number after the side");
             if (atEnd() || peek() == '+' || peek() == ',') fail(pos_, "empty token");
             fail(pos_, "unexpected " + describe(peek()));
         }
-        while (!atEnd() && isDigit(peek())) ++pos_;
+        while (!atEnd() && ascii::isDigit(peek())) ++pos_;
         const std::string_view code = text_.substr(code_start, pos_ - code_start);
         int au = 0;
         auto [ptr, ec] = std::from_chars(code.data(), code.data() + code.size(), au);
@@ -113,7 +104,7 @@ class Parser {
         const std::size_t code_end = pos_;
         skipSpace();
         if (atEnd()) return unit;
-        const char next = upper(peek());
+        const char next = ascii::upper(peek());
         if (next >= 'A' && next <= 'E') {
             unit.intensity = letterIntensity(next);
             ++pos_;
@@ -135,10 +126,10 @@ class Parser {
 
     float number() {
         const std::size_t start = pos_;
-        while (!atEnd() && isDigit(peek())) ++pos_;
+        while (!atEnd() && ascii::isDigit(peek())) ++pos_;
         if (!atEnd() && peek() == '.') {
             ++pos_;
-            while (!atEnd() && isDigit(peek())) ++pos_;
+            while (!atEnd() && ascii::isDigit(peek())) ++pos_;
         }
         const std::string_view digits = text_.substr(start, pos_ - start);
         if (digits.empty() || digits == ".") {
@@ -172,7 +163,7 @@ class Parser {
     bool atEnd() const { return pos_ >= text_.size(); }
     char peek() const { return text_[pos_]; }
     void skipSpace() {
-        while (!atEnd() && isSpace(peek())) ++pos_;
+        while (!atEnd() && ascii::isSpace(peek())) ++pos_;
     }
 
     std::string_view text_;
@@ -215,7 +206,7 @@ char intensityLetter(float intensity) {
 }
 
 float letterIntensity(char letter) {
-    const char c = upper(letter);
+    const char c = ascii::upper(letter);
     if (c < 'A' || c > 'E')
         throw std::invalid_argument(std::string("intensity letter ") + describe(letter) +
                                     " is not one of A to E");
