@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "stream/nats_connection.hpp"
 #include "stream/nats_stream.hpp"
