@@ -1,8 +1,8 @@
 #pragma once
 // A NATS cluster of its own for a test: `nodes` nats-server processes on loopback, each with a
-// client port and a route port probed free at run time, routes to every other node, started and
-// stopped (or killed) by the test. Ready means a message published on the first node reaches a
-// subscriber on each other node: the routes are up, not just the processes.
+// client port and a route port probed free at run time (below the ephemeral range), routes to every
+// other node, started and stopped (or killed) by the test. Ready means a message published on the
+// first node reaches a subscriber on each other node: the routes are up, not just the processes.
 //
 // Where nats-server is not installed or cannot run at all, natsServerProgram() says why and the
 // test skips itself (facsimile::test::skip); every other failure fails the test.
@@ -14,13 +14,16 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <asio.hpp>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,15 +64,40 @@ inline std::optional<std::string> natsServerProgram(std::string& why) {
     return std::nullopt;
 }
 
-/// `count` different loopback TCP ports, free now (all bound at once, then released).
+/// The first port of the kernel's ephemeral range (what bind(0) and connect() hand out).
+inline int firstEphemeralPort() {
+    std::ifstream range("/proc/sys/net/ipv4/ip_local_port_range");
+    int low = 32768;
+    range >> low;
+    return low;
+}
+
+/// `count` different loopback TCP ports, free now (all bound at once, then released), drawn at
+/// random from the 12,000 ports below the ephemeral range. Never from inside it: a test running
+/// beside this one (ctest -j, the TSan shards) binds servers to port 0 and connects clients, and
+/// the kernel could hand it a port released here before nats-server has bound it; nats-server
+/// would then fail to start while its port answers as some other server.
 inline std::vector<int> freePorts(std::size_t count) {
+    const int high = firstEphemeralPort();
+    const int low = std::max(1024, high - 12000);
+    std::mt19937 random(std::random_device{}());
+    std::uniform_int_distribution<int> pick(low, high - 1);
     asio::io_context io;
     std::vector<std::unique_ptr<asio::ip::tcp::acceptor>> held;
     std::vector<int> ports;
-    for (std::size_t i = 0; i < count; ++i) {
-        held.push_back(std::make_unique<asio::ip::tcp::acceptor>(
-            io, asio::ip::tcp::endpoint{asio::ip::make_address("127.0.0.1"), 0}));
-        ports.push_back(held.back()->local_endpoint().port());
+    for (int tries = 0; ports.size() < count; ++tries) {
+        REQUIRE_MESSAGE(tries < 1000, "no free loopback ports in " << low << ".." << high - 1);
+        const int port = pick(random);
+        if (std::find(ports.begin(), ports.end(), port) != ports.end()) continue;
+        auto acceptor = std::make_unique<asio::ip::tcp::acceptor>(io);
+        asio::error_code ec;
+        acceptor->open(asio::ip::tcp::v4(), ec);
+        if (!ec)
+            acceptor->bind({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)},
+                           ec);
+        if (ec) continue;  // taken
+        held.push_back(std::move(acceptor));
+        ports.push_back(port);
     }
     return ports;
 }
@@ -91,20 +119,20 @@ class Cluster {
         pid_t pid{-1};
     };
 
-    /// Starts `nodes` nodes and waits (bounded) until the cluster routes messages.
+    /// Starts `nodes` nodes and waits (bounded) until the cluster routes messages. A node that
+    /// exits while starting (its port taken between the probe and its bind) starts the cluster
+    /// again on other ports, at most three times.
     Cluster(const std::string& program, int nodes) : program_(program) {
-        const std::vector<int> ports = freePorts(2 * static_cast<std::size_t>(nodes));
-        for (std::size_t i = 0; i < static_cast<std::size_t>(nodes); ++i)
-            nodes_.push_back({ports[2 * i], ports[2 * i + 1], -1});
-        for (int i = 0; i < nodes; ++i) launch(i);
-        for (int i = 0; i < nodes; ++i)
-            REQUIRE_MESSAGE(waitListening(i), "nats-server node " << i + 1 << " did not start");
+        for (int attempt = 1;; ++attempt) {
+            if (startNodes(nodes)) break;
+            stopAll();
+            REQUIRE_MESSAGE(attempt < 3, "nats-server nodes exited while starting, "
+                                             << attempt << " times on different ports");
+        }
         REQUIRE_MESSAGE(waitRouted(), "the nats-server cluster did not route messages in time");
     }
 
-    ~Cluster() {
-        for (std::size_t i = 0; i < nodes_.size(); ++i) stop(static_cast<int>(i), SIGTERM);
-    }
+    ~Cluster() { stopAll(); }
     Cluster(const Cluster&) = delete;
     Cluster& operator=(const Cluster&) = delete;
 
@@ -123,6 +151,39 @@ class Cluster {
     }
 
   private:
+    void stopAll() {
+        for (std::size_t i = 0; i < nodes_.size(); ++i) stop(static_cast<int>(i), SIGTERM);
+    }
+
+    /// Launches every node on fresh ports; false when one exited instead of listening. A
+    /// listening port alone is not enough: a node that failed to bind exits, and its port may
+    /// be answered by whoever took it.
+    bool startNodes(int count) {
+        nodes_.clear();
+        const std::vector<int> ports = freePorts(2 * static_cast<std::size_t>(count));
+        for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i)
+            nodes_.push_back({ports[2 * i], ports[2 * i + 1], -1});
+        for (int i = 0; i < count; ++i) launch(i);
+        for (int i = 0; i < count; ++i) {
+            if (waitListening(i)) continue;
+            REQUIRE_MESSAGE(exited(i), "nats-server node " << i + 1 << " did not start in 20 s");
+            return false;
+        }
+        for (int i = 0; i < count; ++i)
+            if (exited(i)) return false;
+        return true;
+    }
+
+    /// True when the node's process has ended (reaped here, so stop() leaves it alone).
+    bool exited(int index) {
+        Node& node = nodes_[static_cast<std::size_t>(index)];
+        if (node.pid <= 0) return true;
+        int status = 0;
+        if (::waitpid(node.pid, &status, WNOHANG) == 0) return false;
+        node.pid = -1;
+        return true;
+    }
+
     void launch(int index) {
         Node& node = nodes_[static_cast<std::size_t>(index)];
         std::string routes;
@@ -166,9 +227,7 @@ class Cluster {
     bool waitListening(int index) {
         const auto deadline = std::chrono::steady_clock::now() + 20s;
         while (!listening(clientPort(index))) {
-            int status = 0;
-            if (::waitpid(nodes_[static_cast<std::size_t>(index)].pid, &status, WNOHANG) != 0)
-                return false;  // it exited: a port taken meanwhile, or a bad flag
+            if (exited(index)) return false;  // a port taken meanwhile, or a bad flag
             if (std::chrono::steady_clock::now() > deadline) return false;
             std::this_thread::sleep_for(5ms);
         }
