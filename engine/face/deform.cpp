@@ -116,6 +116,20 @@ glm::vec3 displacement(const VertexInfluence& influence, float activation) {
            activation * influence.push;
 }
 
+// The closed mouth line's height at |x| = ax, flat beyond the first and last samples.
+float mouthLineY(const JawRotation& jaw, float ax) {
+    const auto& xs = jaw.mouth_line_x;
+    const auto& ys = jaw.mouth_line_y;
+    if (ax <= xs.front()) return ys.front();
+    for (std::size_t i = 1; i < xs.size(); ++i) {
+        if (ax <= xs[i]) {
+            const float t = (ax - xs[i - 1]) / (xs[i] - xs[i - 1]);
+            return ys[i - 1] + t * (ys[i] - ys[i - 1]);
+        }
+    }
+    return ys.back();
+}
+
 bool channelMovesPart(const Channel& channel, const Mesh& mesh, std::uint32_t vertex) {
     const std::string& part = mesh.parts[mesh.vertex_part[vertex]].name;
     return std::find(channel.parts.begin(), channel.parts.end(), part) != channel.parts.end();
@@ -247,31 +261,27 @@ float jawWeight(const JawRotation& jaw, const Mesh& mesh, std::uint32_t vertex) 
     auto listed = [vertex](const std::vector<int>& list) {
         return std::find(list.begin(), list.end(), static_cast<int>(vertex)) != list.end();
     };
-    if (listed(jaw.anchor_vertices)) return 0.0f;
-    if (listed(jaw.follow_vertices)) return 1.0f;
     const glm::vec3& p = mesh.positions[vertex];
-    float ax = std::abs(p.x);
-    // The closed mouth line at this |x|, flat beyond the last sample.
-    const auto& xs = jaw.mouth_line_x;
-    const auto& ys = jaw.mouth_line_y;
-    float line_y = ys.back();
-    if (ax <= xs.front()) {
-        line_y = ys.front();
+    const float ax = std::abs(p.x);
+    float weight = 0.0f;
+    if (listed(jaw.anchor_vertices)) {
+        weight = 0.0f;
+    } else if (listed(jaw.follow_vertices)) {
+        weight = 1.0f;
     } else {
-        for (std::size_t i = 1; i < xs.size(); ++i) {
-            if (ax <= xs[i]) {
-                float t = (ax - xs[i - 1]) / (xs[i] - xs[i - 1]);
-                line_y = ys[i - 1] + t * (ys[i] - ys[i - 1]);
-                break;
-            }
-        }
+        // Beside the mouth the skin stretches over a longer run, so the ramp widens with |x|.
+        const float beyond = smoothstep(jaw.lip_corner_x, jaw.lip_corner_x + jaw.corner_blend, ax);
+        const float ramp = jaw.lip_ramp + (jaw.cheek_ramp - jaw.lip_ramp) * beyond;
+        const float below = smoothstep(0.0f, ramp, mouthLineY(jaw, ax) - p.y);
+        const float lateral = 1.0f - smoothstep(jaw.fade_start_x, jaw.fade_end_x, ax);
+        weight = below * lateral;
     }
-    // Beside the mouth the skin stretches over a longer run, so the ramp widens with |x|.
-    float beyond = smoothstep(jaw.lip_corner_x, jaw.lip_corner_x + jaw.corner_blend, ax);
-    float ramp = jaw.lip_ramp + (jaw.cheek_ramp - jaw.lip_ramp) * beyond;
-    float below = smoothstep(0.0f, ramp, line_y - p.y);
-    float lateral = 1.0f - smoothstep(jaw.fade_start_x, jaw.fade_end_x, ax);
-    return below * lateral;
+    if (jaw.corner_radius <= 0.0f) return weight;
+    // Near a lip corner every weight (the lists' too) blends towards the corner's own.
+    const float dx = ax - jaw.lip_corner_x;
+    const float dy = p.y - mouthLineY(jaw, jaw.lip_corner_x);
+    const float near = 1.0f - smoothstep(0.0f, jaw.corner_radius, std::sqrt(dx * dx + dy * dy));
+    return weight + (jaw.corner_weight - weight) * near;
 }
 
 RigInfluence RigInfluence::build(const Rig& rig, const Mesh& mesh) {

@@ -286,6 +286,10 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             m.lip_ramp = named.positive("lip_ramp");
             m.cheek_ramp = named.positive("cheek_ramp");
             m.corner_blend = named.has("corner_blend") ? named.positive("corner_blend") : 2.0f;
+            m.corner_weight = named.numberOr("corner_weight", 0.0f);
+            if (!(m.corner_weight >= 0.0f && m.corner_weight <= 1.0f))
+                named.fail("corner_weight", "must be within 0..1");
+            m.corner_radius = named.has("corner_radius") ? named.positive("corner_radius") : 0.0f;
             m.fade_start_x = named.positive("fade_start_x");
             m.fade_end_x = named.positive("fade_end_x");
             if (m.fade_end_x <= m.fade_start_x)
@@ -670,12 +674,13 @@ void Rig::place(const Mesh& mesh) {
         if (scale != 1.0f && c.motion.axis == RigidMotion::Axis::Forward) c.motion.amount *= scale;
         if (scale != 1.0f) {
             for (float* length :
-                 {&c.linear.fall_start, &c.linear.fall_end, &c.linear.strength,
-                  &c.sphincter.semi_major, &c.sphincter.semi_minor, &c.sphincter.depth,
-                  &c.sphincter.push, &c.sphincter.upper_reach, &c.sphincter.lower_reach,
-                  &c.sheet.fall_start, &c.sheet.fall_end, &c.sheet.depth, &c.sheet.strength,
-                  &c.jaw.lip_corner_x, &c.jaw.lip_ramp, &c.jaw.cheek_ramp, &c.jaw.corner_blend,
-                  &c.jaw.fade_start_x, &c.jaw.fade_end_x}) {
+                 {&c.linear.fall_start,    &c.linear.fall_end,       &c.linear.strength,
+                  &c.sphincter.semi_major, &c.sphincter.semi_minor,  &c.sphincter.depth,
+                  &c.sphincter.push,       &c.sphincter.upper_reach, &c.sphincter.lower_reach,
+                  &c.sheet.fall_start,     &c.sheet.fall_end,        &c.sheet.depth,
+                  &c.sheet.strength,       &c.jaw.lip_corner_x,      &c.jaw.lip_ramp,
+                  &c.jaw.cheek_ramp,       &c.jaw.corner_blend,      &c.jaw.corner_radius,
+                  &c.jaw.fade_start_x,     &c.jaw.fade_end_x}) {
                 *length *= scale;
             }
         }

@@ -74,7 +74,13 @@ struct JawRotation {
     float lip_ramp{};          ///< below the mouth line, weight reaches 1 over this distance
     float cheek_ramp{};        ///< the same past the corners, where skin stretches over more
     float corner_blend{2.0f};  ///< |x| past the corners over which the ramp widens to cheek_ramp
-    float fade_start_x{};      ///< lateral fade of the weight towards the ears
+    /// The lip corners (the ends of the closed mouth line) take this weight, and within
+    /// corner_radius of them every weight blends towards it: the commissures move part of the way
+    /// with the jaw and the opening tapers to them, as lips do, instead of tearing open to the
+    /// corner. corner_radius 0 leaves the corners still and the weights as above.
+    float corner_weight{0.0f};
+    float corner_radius{0.0f};
+    float fade_start_x{};  ///< lateral fade of the weight towards the ears
     float fade_end_x{};
     std::vector<float> mouth_line_x;  ///< ascending |x| samples of the closed mouth line
     std::vector<float> mouth_line_y;
