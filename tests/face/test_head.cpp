@@ -184,6 +184,19 @@ TEST_CASE("the neck and the back of the head stay put while the jaw opens") {
     CHECK(chin_rest.y - chin.y > 2.0f);
 }
 
+TEST_CASE("the tongue lies behind the lower teeth, so an open mouth shows teeth, not tongue") {
+    const auto& mesh = test::shippedFace().mesh;
+    const auto frontOf = [&](const char* part) {
+        const auto index = mesh.partIndex(part);
+        REQUIRE_MESSAGE(index, "no part " << part);
+        float front = -1e9f;
+        for (std::size_t v = 0; v < mesh.vertexCount(); ++v)
+            if (mesh.vertex_part[v] == *index) front = std::max(front, mesh.positions[v].z);
+        return front;
+    };
+    CHECK(frontOf("tongue") < frontOf("teeth_lower") - 0.2f);
+}
+
 TEST_CASE("wrinkle layers weigh the muscles that make them, on each side separately") {
     const auto& rig = test::shippedFace().rig;
     REQUIRE(rig.wrinkles().layers.size() == 8);
@@ -216,4 +229,24 @@ TEST_CASE("a wrinkle layer naming no channel is refused with its name") {
                                           "rig.json"),
                          doctest::Contains("wrinkles.layers[0].drivers.Frowner: is not a channel"),
                          face::RigError);
+}
+
+TEST_CASE("a jaw's corner weight outside 0..1 or a corner radius not above 0 is refused by name") {
+    const auto jawWith = [](const std::string& fields) {
+        return R"({"format": "facsimile.rig", "version": 1,
+        "channels": [{"name": "Jaw", "kind": "jaw", "range": [0, 1], "pivot": [0, 0, 0], "axis": [1, 0, 0],
+          "max_degrees": 20, "lip_corner_x": 2, "lip_ramp": 0.3, "cheek_ramp": 2, "fade_start_x": 4,
+          "fade_end_x": 7, "mouth_line": [[0, 0], [1, 0]], )" +
+               fields + "}]}";
+    };
+    CHECK_THROWS_WITH_AS(face::Rig::parse(jawWith(R"("corner_weight": 1.5)"), "rig.json"),
+                         doctest::Contains("channels.Jaw.corner_weight: must be within 0..1"),
+                         face::RigError);
+    CHECK_THROWS_WITH_AS(face::Rig::parse(jawWith(R"("corner_radius": 0)"), "rig.json"),
+                         doctest::Contains("channels.Jaw.corner_radius: must be greater than 0"),
+                         face::RigError);
+    const face::Rig rig =
+        face::Rig::parse(jawWith(R"("corner_weight": 0.3, "corner_radius": 1.2)"), "rig.json");
+    CHECK(rig.channel(0).jaw.corner_weight == doctest::Approx(0.3f));
+    CHECK(rig.channel(0).jaw.corner_radius == doctest::Approx(1.2f));
 }

@@ -157,6 +157,33 @@ TEST_CASE("AU25 parts the lips, AU26 and AU27 drop the jaw, 27 further") {
     CHECK(gap(shapeOf(26)) > 0.5f);
 }
 
+TEST_CASE("AU26 opens the mouth as lips do: the opening tapers to the corners") {
+    const auto& rig = shipped().model.rig;
+    const Shape rest = restShape(), open = shapeOf(26);
+    // The inner lip vertices nearest the left corner on each lip (not the corner itself, which
+    // both lips share).
+    const auto nearestCorner = [&](const char* line) {
+        const float corner_x = rest.at("lip_corner_left").x;
+        int best = -1;
+        for (int v : rig.landmarkVertices().at(line)) {
+            const float x = rest.positions[static_cast<std::size_t>(v)].x;
+            if (x <= 0.0f || x > corner_x - 0.5f) continue;
+            if (best < 0 || x > rest.positions[static_cast<std::size_t>(best)].x) best = v;
+        }
+        REQUIRE(best >= 0);
+        return static_cast<std::size_t>(best);
+    };
+    const std::size_t upper = nearestCorner("upper_inner_lip_line");
+    const std::size_t lower = nearestCorner("lower_inner_lip_line");
+    const float centre_gap = open.at("upper_inner_lip").y - open.at("lower_inner_lip").y;
+    const float corner_gap = open.positions[upper].y - open.positions[lower].y;
+    INFO("gap " << 10.0f * corner_gap << " mm beside the corner, " << 10.0f * centre_gap
+                << " mm in the middle");
+    CHECK(centre_gap > 1.2f);
+    CHECK(corner_gap > 0.0f);
+    CHECK(corner_gap < 0.5f * centre_gap);  // a mouth torn open to its corners would be near 1
+}
+
 namespace {
 
 // What one AU at E must do to one named landmark, in millimetres on the shipped head (1 cm of the
@@ -204,8 +231,8 @@ const Movement kMovements[] = {
     {4, "inner_brow_right", Along::Down, 2.5f},
     {4, "inner_brow_left", Along::Inward, 1.5f},
     {4, "inner_brow_right", Along::Inward, 1.5f},
-    {5, "upper_eyelid_left", Along::Up, 1.5f},
-    {5, "upper_eyelid_right", Along::Up, 1.5f},
+    {5, "upper_eyelid_left", Along::Up, 3.0f},  // 3.9 mm: sclera shows above the iris at E
+    {5, "upper_eyelid_right", Along::Up, 3.0f},
     {6, "lower_eyelid_left", Along::Up, 1.5f},
     {6, "infraorbital_left", Along::Up, 1.5f},
     {6, "infraorbital_right", Along::Up, 1.5f},
@@ -233,6 +260,9 @@ const Movement kMovements[] = {
     {18, "upper_lip", Along::Forward, 1.0f},
     {20, "lip_corner_left", Along::Outward, 3.0f},
     {20, "lip_corner_right", Along::Outward, 3.0f},
+    // ... and stretches the whole lip, not the corner alone (10.6 mm halfway to the philtrum).
+    {20, "upper_lip_lateral_left", Along::Outward, 6.0f},
+    {20, "upper_lip_lateral_right", Along::Outward, 6.0f},
     {22, "upper_lip", Along::Up, 1.0f},
     {22, "lower_lip", Along::Down, 1.0f},
     {22, "lower_lip", Along::Forward, 0.5f},
@@ -242,6 +272,9 @@ const Movement kMovements[] = {
     {24, "lower_lip", Along::Up, 1.0f},
     {25, "lower_inner_lip", Along::Down, 1.0f},
     {26, "chin", Along::Down, 12.0f},
+    // The commissures go part of the way with the jaw (4.2 mm of the chin's 14.6).
+    {26, "lip_corner_left", Along::Down, 2.5f},
+    {26, "lip_corner_right", Along::Down, 2.5f},
     {27, "chin", Along::Down, 25.0f},
     {28, "upper_lip", Along::Back, 2.0f},
     {28, "lower_lip", Along::Back, 2.0f},
