@@ -114,6 +114,12 @@ add_test(NAME "app: the suite opens, draws frames and saves a screenshot"
 # The suite keeps its settings in the user's configuration folder; tests get their own.
 set_tests_properties("app: the suite opens, draws frames and saves a screenshot" PROPERTIES
                      ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config")
+# A face that does not change is drawn once, not once a frame (ui/panel_viewport.hpp).
+add_test(NAME "app: the suite draws a still face once, not every frame"
+         COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} --expression surprise --quit-after-frames 40)
+set_tests_properties("app: the suite draws a still face once, not every frame" PROPERTIES
+                     ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config-still"
+                     PASS_REGULAR_EXPRESSION "40 frames, the face drawn [1-3] times")
 add_test(NAME "app: the suite refuses a --connect that is no address"
          COMMAND ${EXPECT_FAILURE} "--connect" ${FACSIMILE_EXE} --connect host:port --quit-after-frames 1)
 add_test(NAME "app: render draws the neutral face"

@@ -1,16 +1,18 @@
 #include "ui/panel_viewport.hpp"
 
-#include <cstdint>
-#include <cstdio>
-
 #include <epoxy/gl.h>
 #include <imgui.h>
+
+#include <cstdint>
+#include <cstdio>
 
 #include "ui/suite_state.hpp"
 
 namespace facsimile::ui {
 
-ViewportPanel::ViewportPanel() { zone = Zone::Centre; }
+ViewportPanel::ViewportPanel() {
+    zone = Zone::Centre;
+}
 ViewportPanel::~ViewportPanel() = default;
 
 render::Image ViewportPanel::lastFrame() {
@@ -21,7 +23,9 @@ render::Image ViewportPanel::lastFrame() {
 void ViewportPanel::startRecording(const std::filesystem::path& directory) {
     std::error_code error;
     std::filesystem::create_directories(directory, error);
-    if (error) throw std::runtime_error(directory.string() + ": cannot create the folder: " + error.message());
+    if (error)
+        throw std::runtime_error(directory.string() +
+                                 ": cannot create the folder: " + error.message());
     record_dir_ = directory;
     recorded_frames_ = 0;
 }
@@ -56,7 +60,9 @@ void ViewportPanel::drawToolbar(SuiteState& state) {
     ImGui::Checkbox("Muscles", &options.muscle_overlay);
     ImGui::SameLine();
     ImGui::Checkbox("Heat map", &options.heat_map);
-    if (ImGui::IsItemHovered()) ImGui::SetTooltip("Tints the face by the selected muscle's influence (pick one in Muscles)");
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Tints the face by the selected muscle's influence (pick one in Muscles)");
     ImGui::SameLine();
     if (ImGui::Button("Capture...")) ImGui::OpenPopup("capture");
     if (ImGui::BeginPopup("capture")) {
@@ -95,9 +101,14 @@ void ViewportPanel::draw(SuiteState& state) {
         uploaded_version_ = state.pose_version;
     }
     target_->resize(width, height);
-    target_->bind();
-    renderer_->draw(state.camera, state.render_options, width, height);
-    target_->resolve();
+    const DrawnScene scene{state.pose_version, state.camera, state.render_options, width, height};
+    if (drawn_ != scene) {
+        target_->bind();
+        renderer_->draw(state.camera, state.render_options, width, height);
+        target_->resolve();
+        drawn_ = scene;
+        ++face_draws_;
+    }
     if (recording()) {
         char name[32];
         std::snprintf(name, sizeof name, "frame_%05d.png", ++recorded_frames_);
@@ -111,10 +122,11 @@ void ViewportPanel::draw(SuiteState& state) {
 
     ImVec2 origin = ImGui::GetCursorScreenPos();
     // GL's rows run bottom up; flip the image vertically.
-    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::intptr_t>(target_->texture())), size,
-                 ImVec2(0, 1), ImVec2(1, 0));
+    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::intptr_t>(target_->texture())),
+                 size, ImVec2(0, 1), ImVec2(1, 0));
     ImGui::SetCursorScreenPos(origin);
-    ImGui::InvisibleButton("##viewport-input", size, ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    ImGui::InvisibleButton("##viewport-input", size,
+                           ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
     ImGuiIO& io = ImGui::GetIO();
     if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
         state.camera.orbit(-io.MouseDelta.x * 0.4f, io.MouseDelta.y * 0.4f);

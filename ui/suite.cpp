@@ -209,6 +209,12 @@ int runSuite(const SuiteOptions& options) {
             }
             glfwSwapBuffers(window);
         }
+        if (scripted)
+            if (const auto* viewport = dynamic_cast<const ViewportPanel*>(shell.find("Viewport")))
+                std::printf(
+                    "facsimile: %d frames, the face drawn %llu times (when what it shows "
+                    "changed)\n",
+                    frames, static_cast<unsigned long long>(viewport->faceDraws()));
         // Gone from the screen before the stream's threads are waited for (at most ~0.5 s).
         glfwHideWindow(window);
         stream.stop();

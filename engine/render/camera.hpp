@@ -20,6 +20,8 @@ struct OrbitCamera {
     float distance = 64.0f;               ///< cm from the target: head and neck in a portrait
     float fov_degrees = 30.0f;
 
+    bool operator==(const OrbitCamera&) const = default;
+
     static OrbitCamera preset(ViewPreset view);
     void orbit(float d_yaw, float d_pitch);
     void zoom(float factor);  ///< distance *= factor, clamped to a useful range

@@ -23,6 +23,8 @@ struct RenderOptions {
     int selected_channel = -1;  ///< rig index; highlighted in the overlay, used by the heat map
     glm::vec3 background_top{0.23f, 0.25f, 0.29f};
     glm::vec3 background_bottom{0.09f, 0.10f, 0.12f};
+
+    bool operator==(const RenderOptions&) const = default;
 };
 
 class FaceRenderer {
