@@ -130,6 +130,17 @@ float mouthLineY(const JawRotation& jaw, float ax) {
     return ys.back();
 }
 
+// The jaw's weight of skin below the closed mouth line, fading towards the ears.
+float weightBelowMouthLine(const JawRotation& jaw, const glm::vec3& p) {
+    const float ax = std::abs(p.x);
+    // Beside the mouth the skin stretches over a longer run, so the ramp widens with |x|.
+    const float beyond = smoothstep(jaw.lip_corner_x, jaw.lip_corner_x + jaw.corner_blend, ax);
+    const float ramp = jaw.lip_ramp + (jaw.cheek_ramp - jaw.lip_ramp) * beyond;
+    const float below = smoothstep(0.0f, ramp, mouthLineY(jaw, ax) - p.y);
+    const float lateral = 1.0f - smoothstep(jaw.fade_start_x, jaw.fade_end_x, ax);
+    return below * lateral;
+}
+
 bool channelMovesPart(const Channel& channel, const Mesh& mesh, std::uint32_t vertex) {
     const std::string& part = mesh.parts[mesh.vertex_part[vertex]].name;
     return std::find(channel.parts.begin(), channel.parts.end(), part) != channel.parts.end();
@@ -263,19 +274,10 @@ float jawWeight(const JawRotation& jaw, const Mesh& mesh, std::uint32_t vertex) 
     };
     const glm::vec3& p = mesh.positions[vertex];
     const float ax = std::abs(p.x);
-    float weight = 0.0f;
-    if (listed(jaw.anchor_vertices)) {
-        weight = 0.0f;
-    } else if (listed(jaw.follow_vertices)) {
-        weight = 1.0f;
-    } else {
-        // Beside the mouth the skin stretches over a longer run, so the ramp widens with |x|.
-        const float beyond = smoothstep(jaw.lip_corner_x, jaw.lip_corner_x + jaw.corner_blend, ax);
-        const float ramp = jaw.lip_ramp + (jaw.cheek_ramp - jaw.lip_ramp) * beyond;
-        const float below = smoothstep(0.0f, ramp, mouthLineY(jaw, ax) - p.y);
-        const float lateral = 1.0f - smoothstep(jaw.fade_start_x, jaw.fade_end_x, ax);
-        weight = below * lateral;
-    }
+    // The anchors (the upper inner lip) stay, the followers (the lower) go with the jaw.
+    const float weight = listed(jaw.anchor_vertices)   ? 0.0f
+                         : listed(jaw.follow_vertices) ? 1.0f
+                                                       : weightBelowMouthLine(jaw, p);
     if (jaw.corner_radius <= 0.0f) return weight;
     // Near a lip corner every weight (the lists' too) blends towards the corner's own.
     const float dx = ax - jaw.lip_corner_x;
