@@ -126,14 +126,21 @@ void benchSuite(const ImageSize& size, bool quick) {
         std::printf("skipped: cannot find this executable: %s\n", ec.message().c_str());
         return;
     }
-    const bench::SuiteTiming t =
-        bench::timeSuite(self, size.width, size.height, quick ? 2 : 30, quick ? 8 : 330);
-    if (!t.measured) {
-        std::printf("skipped: %s\n", t.skipped.c_str());
-        return;
+    // Still: the face drawn once and shown again. Streaming: the local demo stream plays, the
+    // face changes every frame and is drawn quickly every frame (ui/panel_viewport.hpp).
+    for (const bool streaming : {false, true}) {
+        const std::vector<std::string> args =
+            streaming ? std::vector<std::string>{"--stream"} : std::vector<std::string>{};
+        const bench::SuiteTiming t =
+            bench::timeSuite(self, size.width, size.height, quick ? 2 : 30, quick ? 8 : 330, args);
+        const char* what = streaming ? "streaming, the face moving" : "the face still";
+        if (!t.measured) {
+            std::printf("%-28s skipped: %s\n", what, t.skipped.c_str());
+            return;
+        }
+        std::printf("%-28s %8.1f fps over %d frames (start-up %.2f s not counted)\n", what, t.fps,
+                    t.frames, t.startup_seconds);
     }
-    std::printf("%8.1f fps over %d frames (start-up %.2f s not counted)\n", t.fps, t.frames,
-                t.startup_seconds);
 }
 
 void benchLatency(const stream::StreamSource* clip, const stream::PlayerResources& resources,

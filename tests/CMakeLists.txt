@@ -50,7 +50,7 @@ endfunction()
 # blocks the driver leaves behind in it. Under AddressSanitizer they run without leak detection
 # (the last detect_leaks in ASAN_OPTIONS wins; docs/reliability.md); everything else is
 # leak-checked, all in one ctest run.
-set(FACSIMILE_GL_TEST_TARGETS test_render test_app)
+set(FACSIMILE_GL_TEST_TARGETS test_render test_app test_ui_gl)
 if(FACSIMILE_SANITIZE STREQUAL "address")
   set(FACSIMILE_GL_TEST_ENVIRONMENT ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
 endif()
@@ -95,6 +95,10 @@ facsimile_test(test_ui ui facsimile_ui)
 # runs them in test_ui.
 add_executable(test_ui_network EXCLUDE_FROM_ALL ui/test_panel_network.cpp ui/shipped_face.cpp)
 facsimile_test_target_options(test_ui_network facsimile_ui)
+# The panels that draw with OpenGL (the viewport), in an offscreen context: a target of their own
+# so that only they carry the `gl` label and the rest of test_ui stays leak-checked.
+facsimile_test(test_ui_gl ui_gl facsimile_ui)
+target_sources(test_ui_gl PRIVATE ui/shipped_face.cpp)
 facsimile_test(test_app app facsimile_render)
 if(TARGET test_app)
   target_compile_definitions(test_app PRIVATE FACSIMILE_EXE="$<TARGET_FILE:facsimile>")

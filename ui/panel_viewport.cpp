@@ -9,6 +9,14 @@
 #include "ui/suite_state.hpp"
 
 namespace facsimile::ui {
+namespace {
+
+// The moving face is drawn at this fraction of the viewport's width and height and stretched to
+// fill it: with no multisampling, about a third of the settled drawing's cost on llvmpipe, and
+// softer rather than jagged while it moves.
+constexpr float kMovingScale = 0.75f;
+
+}  // namespace
 
 ViewportPanel::ViewportPanel() {
     zone = Zone::Centre;
@@ -16,8 +24,8 @@ ViewportPanel::ViewportPanel() {
 ViewportPanel::~ViewportPanel() = default;
 
 render::Image ViewportPanel::lastFrame() {
-    if (!target_) return {};
-    return render::Image{target_->width(), target_->height(), target_->readPixels()};
+    if (!shown_) return {};
+    return render::Image{shown_->width(), shown_->height(), shown_->readPixels()};
 }
 
 void ViewportPanel::startRecording(const std::filesystem::path& directory) {
@@ -82,6 +90,16 @@ void ViewportPanel::drawToolbar(SuiteState& state) {
     }
 }
 
+void ViewportPanel::drawInto(render::RenderTarget& target, SuiteState& state, int width,
+                             int height) {
+    target.resize(width, height);
+    target.bind();
+    renderer_->draw(state.camera, state.render_options, width, height);
+    target.resolve();
+    shown_ = &target;
+    ++face_draws_;
+}
+
 void ViewportPanel::draw(SuiteState& state) {
     drawToolbar(state);
     ImVec2 size = ImGui::GetContentRegionAvail();
@@ -89,7 +107,8 @@ void ViewportPanel::draw(SuiteState& state) {
     if (width < 8 || height < 8) return;
     if (!renderer_) {
         renderer_ = std::make_unique<render::FaceRenderer>(state.model);
-        target_ = std::make_unique<render::RenderTarget>();
+        settled_target_ = std::make_unique<render::RenderTarget>();
+        moving_target_ = std::make_unique<render::RenderTarget>(0);
     }
     if (uploaded_version_ != state.pose_version) {
         try {
@@ -100,14 +119,19 @@ void ViewportPanel::draw(SuiteState& state) {
         }
         uploaded_version_ = state.pose_version;
     }
-    target_->resize(width, height);
     const DrawnScene scene{state.pose_version, state.camera, state.render_options, width, height};
-    if (drawn_ != scene) {
-        target_->bind();
-        renderer_->draw(state.camera, state.render_options, width, height);
-        target_->resolve();
-        drawn_ = scene;
-        ++face_draws_;
+    const bool at_rest = previous_scene_ == scene || recording();
+    previous_scene_ = scene;
+    if (settled_drawn_ == scene) {
+        shown_ = settled_target_.get();
+    } else if (at_rest) {
+        drawInto(*settled_target_, state, width, height);
+        settled_drawn_ = scene;
+    } else if (moving_drawn_ != scene) {
+        drawInto(*moving_target_, state, static_cast<int>(width * kMovingScale),
+                 static_cast<int>(height * kMovingScale));
+        moving_drawn_ = scene;
+        ++quick_face_draws_;
     }
     if (recording()) {
         char name[32];
@@ -122,8 +146,8 @@ void ViewportPanel::draw(SuiteState& state) {
 
     ImVec2 origin = ImGui::GetCursorScreenPos();
     // GL's rows run bottom up; flip the image vertically.
-    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::intptr_t>(target_->texture())),
-                 size, ImVec2(0, 1), ImVec2(1, 0));
+    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::intptr_t>(shown_->texture())), size,
+                 ImVec2(0, 1), ImVec2(1, 0));
     ImGui::SetCursorScreenPos(origin);
     ImGui::InvisibleButton("##viewport-input", size,
                            ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);

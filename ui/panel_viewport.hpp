@@ -4,6 +4,10 @@
 // suite's window owns; the renderer is created on first draw. The face is drawn again only when
 // what it shows changed (the pose, the camera, the overlays, the size): on a software renderer a
 // frame of the face costs several times the rest of the suite, and most frames show the same face.
+// While it changes every frame (a stream playing, a slider or the camera dragged) it is drawn
+// quickly: without multisampling, at three quarters of the viewport's size, stretched to fill it.
+// The first frame it holds still, it is drawn once more, full size with 4x multisampling, so a face
+// at rest always shows sharp, smooth edges. Frames recorded to PNG are always the full drawing.
 
 #include <cstdint>
 #include <filesystem>
@@ -34,15 +38,21 @@ class ViewportPanel : public Panel {
     int stopRecording();
     bool recording() const { return !record_dir_.empty(); }
 
-    /// How many times the face has been drawn into the target (not once per frame: see above).
+    /// How many times the face has been drawn (not once per frame: see above), and how many of
+    /// those draws were the quick ones made while it moved.
     std::uint64_t faceDraws() const { return face_draws_; }
+    std::uint64_t quickFaceDraws() const { return quick_face_draws_; }
 
   private:
     void drawToolbar(SuiteState& state);
+    /// Draws the face into `target` at this size and shows it.
+    void drawInto(render::RenderTarget& target, SuiteState& state, int width, int height);
     std::unique_ptr<render::FaceRenderer> renderer_;
-    std::unique_ptr<render::RenderTarget> target_;
+    /// The face at rest (full size, 4x multisampled) and in motion (the quick drawing); `shown_`
+    /// is the one the viewport shows.
+    std::unique_ptr<render::RenderTarget> settled_target_, moving_target_;
+    render::RenderTarget* shown_ = nullptr;
     std::uint64_t uploaded_version_ = 0;
-    /// What the target holds now; the face is drawn again when the next frame's differs.
     struct DrawnScene {
         std::uint64_t pose_version = 0;
         render::OrbitCamera camera;
@@ -50,8 +60,11 @@ class ViewportPanel : public Panel {
         int width = 0, height = 0;
         bool operator==(const DrawnScene&) const = default;
     };
-    std::optional<DrawnScene> drawn_;
-    std::uint64_t face_draws_ = 0;
+    /// What each target holds; the face is drawn again when the frame's scene differs from both.
+    std::optional<DrawnScene> settled_drawn_, moving_drawn_;
+    /// The scene of the previous frame: one that has not changed since then is at rest.
+    std::optional<DrawnScene> previous_scene_;
+    std::uint64_t face_draws_ = 0, quick_face_draws_ = 0;
     std::vector<glm::vec3> positions_, normals_;
     char capture_path_[512] = "viewport.png";
     std::filesystem::path record_dir_;

@@ -11,9 +11,13 @@
 namespace facsimile::ui {
 namespace {
 
-constexpr ImGuiWindowFlags kPinnedWindow = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
-                                           ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings |
-                                           ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoBringToFrontOnFocus;
+// The zones tile the window and the suite clears it to the window background's colour
+// (ui/suite.cpp), so they draw no background of their own: on a software renderer that is a
+// blended fill of the whole window every frame saved.
+constexpr ImGuiWindowFlags kPinnedWindow =
+    ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+    ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoTitleBar |
+    ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoBackground;
 
 const char* zoneLabel(Zone zone) {
     switch (zone) {
@@ -371,7 +375,7 @@ void Shell::drawSplitter(const char* id, const Rect& rect, float& size, float si
     ImGui::SetNextWindowSize(ImVec2(rect.width, rect.height));
     ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
     ImGui::PushStyleVar(ImGuiStyleVar_WindowMinSize, ImVec2(1, 1));
-    ImGui::Begin(id, nullptr, kPinnedWindow | ImGuiWindowFlags_NoScrollbar | ImGuiWindowFlags_NoBackground);
+    ImGui::Begin(id, nullptr, kPinnedWindow | ImGuiWindowFlags_NoScrollbar);
     ImGui::InvisibleButton("##drag", ImVec2(rect.width, rect.height));
     if (ImGui::IsItemHovered() || ImGui::IsItemActive()) {
         ImGui::SetMouseCursor(vertical ? ImGuiMouseCursor_ResizeEW : ImGuiMouseCursor_ResizeNS);

@@ -195,7 +195,9 @@ int runSuite(const SuiteOptions& options) {
             glfwGetFramebufferSize(window, &fb_width, &fb_height);
             glBindFramebuffer(GL_FRAMEBUFFER, 0);
             glViewport(0, 0, fb_width, fb_height);
-            glClearColor(0.08f, 0.08f, 0.09f, 1.0f);
+            // The zones draw no background (ui/shell.cpp): the clear is their background.
+            const ImVec4 background = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];
+            glClearColor(background.x, background.y, background.z, 1.0f);
             glClear(GL_COLOR_BUFFER_BIT);
             ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
             ++frames;
@@ -213,8 +215,9 @@ int runSuite(const SuiteOptions& options) {
             if (const auto* viewport = dynamic_cast<const ViewportPanel*>(shell.find("Viewport")))
                 std::printf(
                     "facsimile: %d frames, the face drawn %llu times (when what it shows "
-                    "changed)\n",
-                    frames, static_cast<unsigned long long>(viewport->faceDraws()));
+                    "changed; %llu of them quick, without multisampling, while it moved)\n",
+                    frames, static_cast<unsigned long long>(viewport->faceDraws()),
+                    static_cast<unsigned long long>(viewport->quickFaceDraws()));
         // Gone from the screen before the stream's threads are waited for (at most ~0.5 s).
         glfwHideWindow(window);
         stream.stop();

@@ -79,9 +79,12 @@ struct SuiteTiming {
 /// Runs `executable --quit-after-frames N` (the whole suite: GLFW window, ImGui, every panel, the
 /// face viewport) for N = frames_short and frames_long with a window of width x height (through a
 /// settings file in a temporary config folder), and takes the difference, so that start-up
-/// cancels out. Needs $DISPLAY; otherwise returns measured = false with the reason.
+/// cancels out. `extra_args` are added to both runs (for example {"--stream"}: the local demo
+/// stream plays, so the face changes every frame). Needs $DISPLAY; otherwise returns
+/// measured = false with the reason.
 SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int height,
-                      int frames_short, int frames_long);
+                      int frames_short, int frames_long,
+                      const std::vector<std::string>& extra_args = {});
 
 // ---- the stream on loopback -------------------------------------------------------------
 

@@ -64,7 +64,8 @@ double runTimed(const std::vector<std::string>& argv, const std::vector<std::str
 }  // namespace
 
 SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int height,
-                      int frames_short, int frames_long) {
+                      int frames_short, int frames_long,
+                      const std::vector<std::string>& extra_args) {
     SuiteTiming timing;
     timing.width = width;
     timing.height = height;
@@ -90,8 +91,9 @@ SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int he
         if (std::strncmp(*entry, "XDG_CONFIG_HOME=", 16) != 0) environment.emplace_back(*entry);
     environment.push_back("XDG_CONFIG_HOME=" + config.path.string());
     auto best = [&](int frames) {
-        const std::vector<std::string> argv{executable.string(), "--quit-after-frames",
-                                            std::to_string(frames)};
+        std::vector<std::string> argv{executable.string(), "--quit-after-frames",
+                                      std::to_string(frames)};
+        argv.insert(argv.end(), extra_args.begin(), extra_args.end());
         return std::min(runTimed(argv, environment), runTimed(argv, environment));
     };
     const double short_seconds = best(frames_short);
