@@ -24,6 +24,13 @@ ViewportPanel::ViewportPanel() {
 ViewportPanel::~ViewportPanel() = default;
 
 render::Image ViewportPanel::lastFrame() {
+    // A capture is the full drawing, even of a face caught moving; the renderer still holds the
+    // pose of the last scene drawn.
+    if (shown_ == moving_target_.get() && moving_drawn_) drawScene(*moving_drawn_, false);
+    return shownFrame();
+}
+
+render::Image ViewportPanel::shownFrame() {
     if (!shown_) return {};
     return render::Image{shown_->width(), shown_->height(), shown_->readPixels()};
 }
@@ -90,14 +97,19 @@ void ViewportPanel::drawToolbar(SuiteState& state) {
     }
 }
 
-void ViewportPanel::drawInto(render::RenderTarget& target, SuiteState& state, int width,
-                             int height) {
+void ViewportPanel::drawScene(const DrawnScene& scene, bool quick) {
+    render::RenderTarget& target = quick ? *moving_target_ : *settled_target_;
+    const float scale = quick ? kMovingScale : 1.0f;
+    const int width = static_cast<int>(scene.width * scale);
+    const int height = static_cast<int>(scene.height * scale);
     target.resize(width, height);
     target.bind();
-    renderer_->draw(state.camera, state.render_options, width, height);
+    renderer_->draw(scene.camera, scene.options, width, height);
     target.resolve();
+    (quick ? moving_drawn_ : settled_drawn_) = scene;
     shown_ = &target;
     ++face_draws_;
+    if (quick) ++quick_face_draws_;
 }
 
 void ViewportPanel::draw(SuiteState& state) {
@@ -122,17 +134,10 @@ void ViewportPanel::draw(SuiteState& state) {
     const DrawnScene scene{state.pose_version, state.camera, state.render_options, width, height};
     const bool at_rest = previous_scene_ == scene || recording();
     previous_scene_ = scene;
-    if (settled_drawn_ == scene) {
+    if (settled_drawn_ == scene)
         shown_ = settled_target_.get();
-    } else if (at_rest) {
-        drawInto(*settled_target_, state, width, height);
-        settled_drawn_ = scene;
-    } else if (moving_drawn_ != scene) {
-        drawInto(*moving_target_, state, static_cast<int>(width * kMovingScale),
-                 static_cast<int>(height * kMovingScale));
-        moving_drawn_ = scene;
-        ++quick_face_draws_;
-    }
+    else if (at_rest || moving_drawn_ != scene)
+        drawScene(scene, !at_rest);
     if (recording()) {
         char name[32];
         std::snprintf(name, sizeof name, "frame_%05d.png", ++recorded_frames_);

@@ -29,8 +29,11 @@ class ViewportPanel : public Panel {
     const char* title() const override { return "Viewport"; }
     void draw(SuiteState& state) override;
 
-    /// The last rendered frame of the viewport (empty before the first draw).
+    /// The last frame of the viewport, always the full drawing: a face shown moving (in its quick
+    /// drawing) is drawn full size first. Empty before the first draw. For captures.
     render::Image lastFrame();
+    /// What the viewport shows now: the quick drawing while the face moves.
+    render::Image shownFrame();
 
     /// Writes every frame from now on as DIR/frame_00001.png, ... Throws when DIR cannot be made.
     void startRecording(const std::filesystem::path& directory);
@@ -44,15 +47,6 @@ class ViewportPanel : public Panel {
     std::uint64_t quickFaceDraws() const { return quick_face_draws_; }
 
   private:
-    void drawToolbar(SuiteState& state);
-    /// Draws the face into `target` at this size and shows it.
-    void drawInto(render::RenderTarget& target, SuiteState& state, int width, int height);
-    std::unique_ptr<render::FaceRenderer> renderer_;
-    /// The face at rest (full size, 4x multisampled) and in motion (the quick drawing); `shown_`
-    /// is the one the viewport shows.
-    std::unique_ptr<render::RenderTarget> settled_target_, moving_target_;
-    render::RenderTarget* shown_ = nullptr;
-    std::uint64_t uploaded_version_ = 0;
     struct DrawnScene {
         std::uint64_t pose_version = 0;
         render::OrbitCamera camera;
@@ -60,6 +54,15 @@ class ViewportPanel : public Panel {
         int width = 0, height = 0;
         bool operator==(const DrawnScene&) const = default;
     };
+    void drawToolbar(SuiteState& state);
+    /// Draws `scene` (whose pose the renderer holds) quickly or in full, and shows it.
+    void drawScene(const DrawnScene& scene, bool quick);
+    std::unique_ptr<render::FaceRenderer> renderer_;
+    /// The face at rest (full size, 4x multisampled) and in motion (the quick drawing); `shown_`
+    /// is the one the viewport shows.
+    std::unique_ptr<render::RenderTarget> settled_target_, moving_target_;
+    render::RenderTarget* shown_ = nullptr;
+    std::uint64_t uploaded_version_ = 0;
     /// What each target holds; the face is drawn again when the frame's scene differs from both.
     std::optional<DrawnScene> settled_drawn_, moving_drawn_;
     /// The scene of the previous frame: one that has not changed since then is at rest.

@@ -30,7 +30,6 @@ public:
     unsigned texture() const { return resolved_texture_; }
     int width() const { return width_; }
     int height() const { return height_; }
-    int samples() const { return samples_; }
 
 private:
     void release();

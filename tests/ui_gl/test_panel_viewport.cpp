@@ -57,11 +57,11 @@ TEST_CASE("the viewport draws a moving face quickly and a still one multisampled
     frame();  // the first frame is drawn quickly, the next (nothing changed) multisampled
     CHECK(viewport.faceDraws() == 1);
     CHECK(viewport.quickFaceDraws() == 1);
-    const render::Image quick = viewport.lastFrame();
+    const render::Image quick = viewport.shownFrame();
     frame();
     CHECK(viewport.faceDraws() == 2);
     CHECK(viewport.quickFaceDraws() == 1);
-    const render::Image settled = viewport.lastFrame();
+    const render::Image settled = viewport.shownFrame();
     REQUIRE(settled.width > 100);
     // Three quarters of the size, and the same face: only the edges differ.
     CHECK(quick.width == settled.width * 3 / 4);
@@ -82,12 +82,12 @@ TEST_CASE("the viewport draws a moving face quickly and a still one multisampled
     }
     CHECK(viewport.faceDraws() == 8);
     CHECK(viewport.quickFaceDraws() == 7);
-    const render::Image moving = viewport.lastFrame();
+    const render::Image moving = viewport.shownFrame();
     // ... and multisampled once when it stops, then not again.
     for (int i = 0; i < 4; ++i) frame();
     CHECK(viewport.faceDraws() == 9);
     CHECK(viewport.quickFaceDraws() == 7);
-    const render::Image at_rest = viewport.lastFrame();
+    const render::Image at_rest = viewport.shownFrame();
     const Difference last = compare(moving, at_rest);
     CHECK(last.mean < 3.0);
     CHECK(compare(quick, at_rest).mean > last.mean);  // the jaw did move
@@ -96,6 +96,16 @@ TEST_CASE("the viewport draws a moving face quickly and a still one multisampled
     state.camera.orbit(10.0f, 0.0f);
     frame();
     CHECK(viewport.quickFaceDraws() == 8);
+    CHECK(viewport.faceDraws() == 10);
+    // A capture of the face caught moving is the full drawing, made then; the next frame, at
+    // rest, has nothing left to draw.
+    const render::Image captured = viewport.lastFrame();
+    CHECK(captured.width == settled.width);
+    CHECK(captured.height == settled.height);
+    CHECK(viewport.faceDraws() == 11);
+    CHECK(compare(viewport.shownFrame(), captured).mean == 0.0);
+    frame();
+    CHECK(viewport.faceDraws() == 11);
 }
 
 TEST_CASE("frames recorded to PNG are always the multisampled drawing") {
