@@ -25,7 +25,7 @@ define configure_build_dir
 endef
 
 .PHONY: all deps configure build run test test-normal test-asan build-asan run-asan test-tsan build-tsan \
-	run-tsan package fuzz fidelity clean format
+	run-tsan package fuzz fidelity images clean format
 
 all: build
 
@@ -135,6 +135,11 @@ fuzz: deps $(FUZZ_DIR)/CMakeCache.txt
 # into $(BUILD_DIR)/fidelity) reads in the renders; writes docs/fidelity.md. Not part of `make test`.
 fidelity: build
 	BUILD_DIR=$(BUILD_DIR) tools/fidelity/run.sh
+
+# The README's pictures in docs/images, made again from this build (renders need no display; the
+# suite's screenshots use xvfb-run).
+images: build
+	tools/readme_images.sh $(BUILD_DIR)
 
 format:
 	find app engine ui tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i

@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <glm/geometric.hpp>
+#include <map>
 #include <string>
+#include <utility>
 
 #include "face/deform.hpp"
 #include "face/face_model.hpp"
@@ -161,6 +163,48 @@ TEST_CASE("the head follows the face at the seam, so no triangle tears at any ex
     }
     INFO("worst edge stretch on the head " << worst_stretch);
     CHECK(worst_stretch < 3.0f);
+}
+
+TEST_CASE("the hairline is a smooth curve, not the zigzag of the shell's triangles") {
+    // The cap's open edge, in its triangles' winding: each boundary edge's start -> end.
+    const auto& mesh = test::shippedFace().mesh;
+    REQUIRE(mesh.partIndex("hair"));
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+    const auto& hair = mesh.parts[*mesh.partIndex("hair")].triangles;
+    for (std::uint32_t t : hair)
+        for (int e = 0; e < 3; ++e) {
+            const std::uint32_t a = mesh.triangles[t][e], b = mesh.triangles[t][(e + 1) % 3];
+            ++uses[{std::min(a, b), std::max(a, b)}];
+        }
+    std::map<std::uint32_t, std::uint32_t> next;
+    for (std::uint32_t t : hair)
+        for (int e = 0; e < 3; ++e) {
+            const std::uint32_t a = mesh.triangles[t][e], b = mesh.triangles[t][(e + 1) % 3];
+            if (uses[{std::min(a, b), std::max(a, b)}] == 1) next[a] = b;
+        }
+    REQUIRE(next.size() > 100);
+    // Over the forehead and temples (the sideburns' corners are square by design), the line turns
+    // by little at each vertex and has a vertex every few millimetres.
+    float worst_turn = 0.0f, longest_edge = 0.0f;
+    std::size_t front_vertices = 0;
+    for (const auto& [v, after] : next) {
+        const glm::vec3 p = mesh.positions[v];
+        if (std::abs(p.x) > 6.5f || p.z < 0.0f) continue;
+        const auto before = std::find_if(next.begin(), next.end(),
+                                         [&](const auto& edge) { return edge.second == v; });
+        REQUIRE(before != next.end());
+        const glm::vec3 in = p - mesh.positions[before->first];
+        const glm::vec3 out = mesh.positions[after] - p;
+        const float cosine = glm::dot(in, out) / (glm::length(in) * glm::length(out));
+        worst_turn = std::max(worst_turn, std::acos(std::clamp(cosine, -1.0f, 1.0f)) * 57.29578f);
+        longest_edge = std::max(longest_edge, glm::length(out));
+        ++front_vertices;
+    }
+    INFO("front hairline: " << front_vertices << " vertices, worst turn " << worst_turn
+                            << " degrees, longest edge " << longest_edge << " cm");
+    CHECK(front_vertices > 60);
+    CHECK(worst_turn < 25.0f);
+    CHECK(longest_edge < 0.6f);
 }
 
 TEST_CASE("the neck and the back of the head stay put while the jaw opens") {
