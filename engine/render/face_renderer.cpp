@@ -44,7 +44,8 @@ void main() {
 )";
 
 // Skin: wrapped diffuse (a cheap stand-in for light scattering under the skin), a soft
-// specular, a cool rim light; linear lighting with gamma at the end.
+// specular, a cool rim light; linear lighting with gamma at the end. Eyeballs (v_textured -1)
+// take a small sharp catchlight instead of the skin's sheen and rim.
 constexpr const char* kFaceFragment = R"(#version 330 core
 in vec3 v_position;
 in vec3 v_normal;
@@ -111,6 +112,13 @@ void main() {
     float specular = pow(max(dot(n, half_dir), 0.0), 40.0) * 0.12;
     vec3 light = vec3(1.0, 0.96, 0.90) * key * 1.05 + vec3(0.55, 0.62, 0.75) * fill * 0.35 +
                  vec3(0.25, 0.22, 0.22);
+    if (v_textured < -0.5) {
+        // The wet cornea mirrors a soft box a little above and right of the camera, as in a
+        // portrait: without it the eyes look painted on.
+        vec3 catch_half = normalize(normalize(vec3(0.3, 0.35, 1.0)) + view_dir);
+        specular = pow(max(dot(n, catch_half), 0.0), 900.0) * 1.5;
+        rim = 0.0;
+    }
     vec3 colour = albedo * light + vec3(specular) + vec3(0.35, 0.45, 0.6) * rim * 0.25;
     if (!gl_FrontFacing) colour *= 0.45;
     if (u_heat_map == 1 && v_heat > 0.001) colour = mix(colour, pow(heatRamp(v_heat), vec3(2.2)), 0.75 * sqrt(v_heat));
@@ -349,6 +357,14 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
             textured_ids.push_back(v);
         }
     }
+    // The eyeballs the rig turns are marked -1 so the shader shades them as eyes (untextured).
+    std::vector<float> material = textured;
+    for (const auto& eye : model.rig.eyeMotion().eyes) {
+        const auto part = mesh.partIndex(eye.part);
+        if (!part) continue;
+        for (std::size_t v = 0; v < n; ++v)
+            if (mesh.vertex_part[v] == *part && textured[v] == 0.0f) material[v] = -1.0f;
+    }
     for (std::size_t v = 0; v < n && !textured_ids.empty(); ++v) {
         if (textured[v] > 0.0f) continue;
         std::size_t nearest = textured_ids.front();
@@ -363,7 +379,7 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
         uvs[v] = mesh.uvs[nearest];
     }
     attribute(g.uv_vbo, 3, 2, uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
-    attribute(g.textured_vbo, 5, 1, textured.data(), n * sizeof(float), GL_STATIC_DRAW);
+    attribute(g.textured_vbo, 5, 1, material.data(), n * sizeof(float), GL_STATIC_DRAW);
     attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
