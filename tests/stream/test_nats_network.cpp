@@ -189,7 +189,9 @@ TEST_CASE("NATS: published on node 1 and relayed from nodes 2 and 3 while node 2
 
     for (auto& player : players_a) player->join();
     for (auto& player : players_b) player->join();
-    CHECK(publisher.finished());
+    // The publisher marks itself finished after flushing its end message, which the relays may
+    // already have passed on to the players (a flush under ASan can outlast their delivery).
+    CHECK(eventually([&] { return publisher.finished(); }));
     const stream::NatsRelayCounters a = relay_a->counters();
     const stream::NatsRelayCounters b = relay_b->counters();
     CHECK(a.ended);
