@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <vector>
 
@@ -162,7 +163,17 @@ int runSuite(const SuiteOptions& options) {
             state.setStatus("No AU library yet: record AUs from the sliders and save");
         }
         stream.applyPreferences(loaded.settings.network);
-        if (!options.stream_source.empty()) stream.demo_source = options.stream_source;
+        if (!options.stream_source.empty()) {
+            stream.demo_source = options.stream_source;
+            // A file named relative to the folder the suite started in is kept by its full path:
+            // the settings save it, and the next start may be from another folder.
+            std::error_code error;
+            const std::filesystem::path given(options.stream_source);
+            if (given.is_relative() && std::filesystem::is_regular_file(given, error)) {
+                const std::filesystem::path full = std::filesystem::absolute(given, error);
+                if (!error) stream.demo_source = full.lexically_normal().string();
+            }
+        }
         if (auto mode = stream::parseStreamMode(options.stream_mode)) stream.encoding.mode = *mode;
         if (!options.connect.empty()) {
             const stream::HostPort address = stream::parseHostPort(options.connect);

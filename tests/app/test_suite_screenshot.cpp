@@ -1,12 +1,14 @@
 // The whole suite in its default layout, under Xvfb: it opens, draws, saves a screenshot, and the
-// screenshot shows the face in the middle with panels around it.
+// screenshot shows the face in the middle with panels around it; its saved settings.
 
 #include <cstdlib>
 #include <unistd.h>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
 
 #include "render/image_io.hpp"
 
@@ -58,5 +60,24 @@ TEST_CASE("the suite in its default layout: face in the middle, panels around it
     CHECK(fraction(image, w / 4, h * 3 / 4, w * 3 / 4, h * 19 / 20, panelText) > 0.002);
     // The settings were saved in the given configuration folder, not the working directory.
     CHECK(std::filesystem::exists(dir / "config" / "facsimile" / "settings.json"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a demo source given by a relative path is saved by its full path") {
+    auto dir = std::filesystem::temp_directory_path() /
+               ("facsimile-suite-source-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir / "config");
+    std::ofstream(dir / "talk.txt") << "happiness\nsadness\n";
+    std::string command =
+        "cd '" + dir.string() + "' && XDG_CONFIG_HOME='" + (dir / "config").string() +
+        "' '" FACSIMILE_EXE "' --stream --stream-source talk.txt --quit-after-frames 5";
+    REQUIRE(std::system(command.c_str()) == 0);
+    std::ifstream settings(dir / "config" / "facsimile" / "settings.json");
+    REQUIRE(settings);
+    const auto saved = nlohmann::json::parse(settings);
+    const std::filesystem::path source = saved.at("network").at("demo_source").get<std::string>();
+    CHECK(source.is_absolute());
+    CHECK(std::filesystem::equivalent(source, dir / "talk.txt"));
     std::filesystem::remove_all(dir);
 }
