@@ -199,7 +199,7 @@ TEST_CASE("NATS: published on node 1 and relayed from nodes 2 and 3 while node 2
     CHECK(a.duplicates == 0);
     CHECK(b.missed == 0);
     CHECK(b.frames == frames);
-    CHECK(log_a.contains("NATS: reconnected to nats://127.0.0.1:" +
+    CHECK(log_a.waitFor("NATS: reconnected to nats://127.0.0.1:" +
                          std::to_string(cluster.clientPort(2))));
     for (std::size_t i = 0; i < players_a.size(); ++i) {
         const TimedPeer& player = *players_a[i];
@@ -326,8 +326,9 @@ TEST_CASE("NATS: when the publisher vanishes the relay's players get the end cod
     CHECK(player.strictlyIncreasing());
     CHECK_FALSE(publisher.finished());
     CHECK(relay->counters().end_reason == "no message for 0.5 s (the publisher is gone)");
-    CHECK(log.contains("relay face.gone: no message for 0.5 s (the publisher is gone) after"));
-    CHECK(log.contains("end of transmission after"));
+    // The server logs the end after sending it, so the player may have it first: wait for the lines.
+    CHECK(log.waitFor("relay face.gone: no message for 0.5 s (the publisher is gone) after"));
+    CHECK(log.waitFor("end of transmission after"));
 }
 
 TEST_CASE("NATS: an unreachable server is named in the error, for a relay and for a player") {
