@@ -22,7 +22,7 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_colour;
 layout(location = 3) in vec2 a_uv;
 layout(location = 4) in float a_heat;
-layout(location = 5) in float a_textured;
+layout(location = 5) in float a_material;  // 1 textured skin, 0 vertex-coloured, -1 eyeball
 uniform mat4 u_view;
 uniform mat4 u_projection;
 out vec3 v_position;
@@ -30,9 +30,9 @@ out vec3 v_normal;
 out vec3 v_colour;
 out vec2 v_uv;
 out float v_heat;
-out float v_textured;
+out float v_material;
 void main() {
-    v_textured = a_textured;
+    v_material = a_material;
     vec4 view_position = u_view * vec4(a_position, 1.0);
     v_position = view_position.xyz;
     v_normal = mat3(u_view) * a_normal;
@@ -44,7 +44,7 @@ void main() {
 )";
 
 // Skin: wrapped diffuse (a cheap stand-in for light scattering under the skin), a soft
-// specular, a cool rim light; linear lighting with gamma at the end. Eyeballs (v_textured -1)
+// specular, a cool rim light; linear lighting with gamma at the end. Eyeballs (v_material -1)
 // take a small sharp catchlight instead of the skin's sheen and rim.
 constexpr const char* kFaceFragment = R"(#version 330 core
 in vec3 v_position;
@@ -52,7 +52,7 @@ in vec3 v_normal;
 in vec3 v_colour;
 in vec2 v_uv;
 in float v_heat;
-in float v_textured;
+in float v_material;
 uniform sampler2D u_skin;
 uniform sampler2D u_wrinkles[2];
 uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
@@ -79,11 +79,11 @@ float wrinkleHeight(vec2 uv) {
 void main() {
     if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
     // Textured skin blends into vertex-coloured parts across the triangles that join them.
-    vec3 albedo = mix(v_colour, texture(u_skin, v_uv).rgb, clamp(v_textured, 0.0, 1.0));
+    vec3 albedo = mix(v_colour, texture(u_skin, v_uv).rgb, clamp(v_material, 0.0, 1.0));
     albedo = pow(albedo, vec3(2.2));
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
-    if ((u_wrinkle_active[0] == 1 || u_wrinkle_active[1] == 1) && v_textured > 0.999) {
+    if ((u_wrinkle_active[0] == 1 || u_wrinkle_active[1] == 1) && v_material > 0.999) {
         // Bump mapping without tangents (surface gradient from screen-space derivatives): the
         // height's change across a pixel, taken by the derivative instructions on one sample,
         // is carried to the surface by the derivatives of the position. One sample per texture
@@ -112,7 +112,7 @@ void main() {
     float specular = pow(max(dot(n, half_dir), 0.0), 40.0) * 0.12;
     vec3 light = vec3(1.0, 0.96, 0.90) * key * 1.05 + vec3(0.55, 0.62, 0.75) * fill * 0.35 +
                  vec3(0.25, 0.22, 0.22);
-    if (v_textured < -0.5) {
+    if (v_material < -0.5) {
         // The wet cornea mirrors a soft box a little above and right of the camera, as in a
         // portrait: without it the eyes look painted on.
         vec3 catch_half = normalize(normalize(vec3(0.3, 0.35, 1.0)) + view_dir);
@@ -302,7 +302,7 @@ struct FaceRenderer::Gl {
     GLuint face_program = 0, line_program = 0, background_program = 0;
     GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0,
            ebo = 0;
-    GLuint textured_vbo = 0;
+    GLuint material_vbo = 0;
     GLuint line_vao = 0, line_vbo = 0;
     GLuint background_vao = 0;
     GLuint skin_texture = 0;
@@ -315,7 +315,7 @@ struct FaceRenderer::Gl {
         glDeleteProgram(line_program);
         glDeleteProgram(background_program);
         GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo,
-                            heat_vbo,     ebo,        line_vbo,   textured_vbo};
+                            heat_vbo,     ebo,        line_vbo,   material_vbo};
         glDeleteBuffers(8, buffers);
         GLuint arrays[] = {face_vao, line_vao, background_vao};
         glDeleteVertexArrays(3, arrays);
@@ -379,7 +379,7 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
         uvs[v] = mesh.uvs[nearest];
     }
     attribute(g.uv_vbo, 3, 2, uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
-    attribute(g.textured_vbo, 5, 1, material.data(), n * sizeof(float), GL_STATIC_DRAW);
+    attribute(g.material_vbo, 5, 1, material.data(), n * sizeof(float), GL_STATIC_DRAW);
     attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
