@@ -157,6 +157,39 @@ TEST_CASE("AU25 parts the lips, AU26 and AU27 drop the jaw, 27 further") {
     CHECK(gap(shapeOf(26)) > 0.5f);
 }
 
+// FACS's non-additive brow combinations: with 1, the brow heads are raised and drawn together,
+// not lowered as 4's corrugator and depressor summed with 1 would put them.
+TEST_CASE("1+4 and 1+2+4 raise the brow heads and draw them together") {
+    const auto& face = shipped();
+    const facs::Blender rules =
+        facs::Blender::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/facs/cooccurrence.json");
+    const Shape rest = restShape();
+    for (const char* text : {"1+4", "1+2+4"}) {
+        CAPTURE(text);
+        const facs::Evaluation result = facs::evaluate(facs::parseExpression(text), face.library,
+                                                       &rules, facs::MixerKind::Average);
+        Shape shape;
+        std::vector<glm::vec3> normals;
+        face.model.deform(facs::toRigOrder(result.muscles, face.model.rig), shape.positions,
+                          normals);
+        for (const char* side : {"inner_brow_left", "inner_brow_right"}) {
+            CAPTURE(side);
+            CHECK(browRise(shape, rest, side) >= -0.02f);  // never below rest
+        }
+        const float gap_rest = rest.at("inner_brow_left").x - rest.at("inner_brow_right").x;
+        const float gap = shape.at("inner_brow_left").x - shape.at("inner_brow_right").x;
+        CHECK(gap < gap_rest - 0.8f);  // drawn together by at least 4 mm a side
+    }
+    // 1+4 alone: the brow heads up by at least 2 mm (the oblique brows of sadness).
+    const facs::Evaluation sad = facs::evaluate(facs::parseExpression("1+4"), face.library, &rules,
+                                                facs::MixerKind::Average);
+    Shape shape;
+    std::vector<glm::vec3> normals;
+    face.model.deform(facs::toRigOrder(sad.muscles, face.model.rig), shape.positions, normals);
+    CHECK(browRise(shape, rest, "inner_brow_left") > 0.2f);
+    CHECK(browRise(shape, rest, "inner_brow_right") > 0.2f);
+}
+
 TEST_CASE("AU26 opens the mouth as lips do: the opening tapers to the corners") {
     const auto& rig = shipped().model.rig;
     const Shape rest = restShape(), open = shapeOf(26);
