@@ -217,6 +217,29 @@ TEST_CASE("AU26 opens the mouth as lips do: the opening tapers to the corners") 
     CHECK(corner_gap < 0.5f * centre_gap);  // a mouth torn open to its corners would be near 1
 }
 
+TEST_CASE("AU26 and AU27 carry the lower lip down as one piece, not torn from its inner line") {
+    const auto& rig = shipped().model.rig;
+    const Shape rest = restShape();
+    for (int au : {26, 27}) {
+        CAPTURE(au);
+        const Shape open = shapeOf(au);
+        const float centre_drop = rest.at("lower_inner_lip").y - open.at("lower_inner_lip").y;
+        REQUIRE(centre_drop > 1.0f);
+        const auto jaw = rig.channelIndex("Jaw");
+        REQUIRE(jaw);
+        const float corner_x = rig.channel(*jaw).jaw.lip_corner_x;  // the inner lips' corners
+        // Away from the corners (where the opening tapers) the lip's rolled-in rings drop with
+        // its inner line; a ring left behind stretches the lip's inside into view.
+        for (int v : rig.landmarkVertices().at("lower_lip_inner_rings")) {
+            const auto i = static_cast<std::size_t>(v);
+            if (std::abs(rest.positions[i].x) > corner_x - 0.6f) continue;
+            const float drop = rest.positions[i].y - open.positions[i].y;
+            CAPTURE(v);
+            CHECK(drop > 0.85f * centre_drop);
+        }
+    }
+}
+
 namespace {
 
 // What one AU at E must do to one named landmark, in millimetres on the shipped head (1 cm of the
