@@ -164,14 +164,19 @@ TEST_CASE("1+4 and 1+2+4 raise the brow heads and draw them together") {
     const facs::Blender rules =
         facs::Blender::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/facs/cooccurrence.json");
     const Shape rest = restShape();
-    for (const char* text : {"1+4", "1+2+4"}) {
-        CAPTURE(text);
+    // Through the shipped rules, which choose the library's combination entry.
+    const auto shapeOfCombination = [&](const char* text) {
         const facs::Evaluation result = facs::evaluate(facs::parseExpression(text), face.library,
                                                        &rules, facs::MixerKind::Average);
         Shape shape;
         std::vector<glm::vec3> normals;
         face.model.deform(facs::toRigOrder(result.muscles, face.model.rig), shape.positions,
                           normals);
+        return shape;
+    };
+    for (const char* text : {"1+4", "1+2+4"}) {
+        CAPTURE(text);
+        const Shape shape = shapeOfCombination(text);
         for (const char* side : {"inner_brow_left", "inner_brow_right"}) {
             CAPTURE(side);
             CHECK(browRise(shape, rest, side) >= -0.02f);  // never below rest
@@ -181,13 +186,9 @@ TEST_CASE("1+4 and 1+2+4 raise the brow heads and draw them together") {
         CHECK(gap < gap_rest - 0.8f);  // drawn together by at least 4 mm a side
     }
     // 1+4 alone: the brow heads up by at least 2 mm (the oblique brows of sadness).
-    const facs::Evaluation sad = facs::evaluate(facs::parseExpression("1+4"), face.library, &rules,
-                                                facs::MixerKind::Average);
-    Shape shape;
-    std::vector<glm::vec3> normals;
-    face.model.deform(facs::toRigOrder(sad.muscles, face.model.rig), shape.positions, normals);
-    CHECK(browRise(shape, rest, "inner_brow_left") > 0.2f);
-    CHECK(browRise(shape, rest, "inner_brow_right") > 0.2f);
+    const Shape sad = shapeOfCombination("1+4");
+    CHECK(browRise(sad, rest, "inner_brow_left") > 0.2f);
+    CHECK(browRise(sad, rest, "inner_brow_right") > 0.2f);
 }
 
 TEST_CASE("AU26 opens the mouth as lips do: the opening tapers to the corners") {
