@@ -42,18 +42,22 @@ Shape restShape() {
     return Shape{shipped().model.mesh.positions};
 }
 
-Shape shapeOf(int au) {
+// Landmark positions for an expression through the library, with `rules` (or none).
+Shape shapeOf(const facs::Expression& expression, const facs::Blender* rules) {
     const auto& face = shipped();
-    REQUIRE_MESSAGE(face.library.find(au),
-                    "AU " << au << " is not calibrated in data/au_library.json");
-    facs::Expression expression{{{au, 1.0f, facs::Side::Both}}};
     facs::Evaluation result =
-        facs::evaluate(expression, face.library, nullptr, facs::MixerKind::Average);
+        facs::evaluate(expression, face.library, rules, facs::MixerKind::Average);
     std::vector<float> activations = facs::toRigOrder(result.muscles, face.model.rig);
     Shape shape;
     std::vector<glm::vec3> normals;
     face.model.deform(activations, shape.positions, normals);
     return shape;
+}
+
+Shape shapeOf(int au) {
+    REQUIRE_MESSAGE(shipped().library.find(au),
+                    "AU " << au << " is not calibrated in data/au_library.json");
+    return shapeOf(facs::Expression{{{au, 1.0f, facs::Side::Both}}}, nullptr);
 }
 
 float eyeOpening(const Shape& s) {
@@ -160,23 +164,13 @@ TEST_CASE("AU25 parts the lips, AU26 and AU27 drop the jaw, 27 further") {
 // FACS's non-additive brow combinations: with 1, the brow heads are raised and drawn together,
 // not lowered as 4's corrugator and depressor summed with 1 would put them.
 TEST_CASE("1+4 and 1+2+4 raise the brow heads and draw them together") {
-    const auto& face = shipped();
+    // Through the shipped rules, which choose the library's combination entry.
     const facs::Blender rules =
         facs::Blender::load(std::string(FACSIMILE_TEST_DATA_DIR) + "/facs/cooccurrence.json");
     const Shape rest = restShape();
-    // Through the shipped rules, which choose the library's combination entry.
-    const auto shapeOfCombination = [&](const char* text) {
-        const facs::Evaluation result = facs::evaluate(facs::parseExpression(text), face.library,
-                                                       &rules, facs::MixerKind::Average);
-        Shape shape;
-        std::vector<glm::vec3> normals;
-        face.model.deform(facs::toRigOrder(result.muscles, face.model.rig), shape.positions,
-                          normals);
-        return shape;
-    };
     for (const char* text : {"1+4", "1+2+4"}) {
         CAPTURE(text);
-        const Shape shape = shapeOfCombination(text);
+        const Shape shape = shapeOf(facs::parseExpression(text), &rules);
         for (const char* side : {"inner_brow_left", "inner_brow_right"}) {
             CAPTURE(side);
             CHECK(browRise(shape, rest, side) >= -0.02f);  // never below rest
@@ -186,7 +180,7 @@ TEST_CASE("1+4 and 1+2+4 raise the brow heads and draw them together") {
         CHECK(gap < gap_rest - 0.8f);  // drawn together by at least 4 mm a side
     }
     // 1+4 alone: the brow heads up by at least 2 mm (the oblique brows of sadness).
-    const Shape sad = shapeOfCombination("1+4");
+    const Shape sad = shapeOf(facs::parseExpression("1+4"), &rules);
     CHECK(browRise(sad, rest, "inner_brow_left") > 0.2f);
     CHECK(browRise(sad, rest, "inner_brow_right") > 0.2f);
 }
@@ -221,14 +215,14 @@ TEST_CASE("AU26 opens the mouth as lips do: the opening tapers to the corners") 
 TEST_CASE("AU26 and AU27 carry the lower lip down as one piece, not torn from its inner line") {
     const auto& rig = shipped().model.rig;
     const Shape rest = restShape();
+    const auto jaw = rig.channelIndex("Jaw");
+    REQUIRE(jaw);
+    const float corner_x = rig.channel(*jaw).jaw.lip_corner_x;  // the inner lips' corners
     for (int au : {26, 27}) {
         CAPTURE(au);
         const Shape open = shapeOf(au);
         const float centre_drop = rest.at("lower_inner_lip").y - open.at("lower_inner_lip").y;
         REQUIRE(centre_drop > 1.0f);
-        const auto jaw = rig.channelIndex("Jaw");
-        REQUIRE(jaw);
-        const float corner_x = rig.channel(*jaw).jaw.lip_corner_x;  // the inner lips' corners
         // Away from the corners (where the opening tapers) the lip's rolled-in rings drop with
         // its inner line; a ring left behind stretches the lip's inside into view.
         for (int v : rig.landmarkVertices().at("lower_lip_inner_rings")) {
