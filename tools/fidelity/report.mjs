@@ -115,6 +115,11 @@ function lookup(results, view, label, index) {
 }
 
 const fixed = (x, digits = 2) => x.toFixed(digits);
+const median = (values) => {
+  const sorted = [...values].sort((a, b) => a - b);
+  const middle = Math.floor(sorted.length / 2);
+  return sorted.length % 2 ? sorted[middle] : (sorted[middle - 1] + sorted[middle]) / 2;
+};
 
 function reading(result) {
   return result.detected ? `${result.top} ${fixed(result.top_prob)}` : 'no face';
@@ -161,9 +166,10 @@ function verdict(result, expected) {
 }
 
 function expressionTable(results, expressions, view) {
+  const mirrorColumn = expressions.some((e, i) => lookup(results, view, e.name, i).mirror_score !== undefined);
   const rows = [
-    '| expression | AUs | expected | reads as | p(expected) | detector | result |',
-    '|---|---|---|---|---|---|---|',
+    `| expression | AUs | expected | reads as | p(expected) | detector |${mirrorColumn ? ' mirrored |' : ''} result |`,
+    `|---|---|---|---|---|---|${mirrorColumn ? '---|' : ''}---|`,
   ];
   const outcome = { readsAsItself: 0, neutralReadsNeutral: false, scores: [] };
   expressions.forEach((e, i) => {
@@ -172,7 +178,8 @@ function expressionTable(results, expressions, view) {
     const pExpected = result.detected ? fixed(result.expressions[expected] ?? 0) : '-';
     rows.push(
       `| ${e.name} | ${e.aus || '-'} | ${expected} | ${reading(result)} | ${pExpected} | ` +
-        `${fixed(result.score)} | ${verdict(result, expected)} |`,
+        `${fixed(result.score)} |${mirrorColumn ? ` ${result.mirror_score === undefined ? '-' : fixed(result.mirror_score)} |` : ''} ` +
+        `${verdict(result, expected)} |`,
     );
     const readsAsItself = result.detected && result.top === expected;
     if (e.name === 'neutral') outcome.neutralReadsNeutral = readsAsItself;
@@ -215,6 +222,28 @@ function writeMarkdown(options) {
     `Lowest detector score (goal ${detectorGoal}): ${fixed(lowestExpression.score)} over the expressions ` +
     `(${lowestExpression.image}), ${fixed(lowestAu.score)} over the single AUs (AU ${lowestAu.image}). ` +
     `Goal ${goalMet ? 'met' : 'not met'}.`;
+  // How far the detector's score moves when the same render is flipped left-right (the same face
+  // and light, the sides exchanged): a gap that size is the detector's, not the face's.
+  const mirrored = [
+    ...expressions.flatMap((e, i) =>
+      ['front', 'three-quarter'].map((view) => ({ result: lookup(results, view, e.name, i), image: `${e.name}, ${view}` })),
+    ),
+    ...auRows.map(({ au, result }) => ({ result, image: `AU ${au.code}` })),
+  ].filter(({ result }) => result.mirror_score !== undefined);
+  const widest = mirrored.reduce(
+    (a, b) => (Math.abs(b.result.score - b.result.mirror_score) > Math.abs(a.result.score - a.result.mirror_score) ? b : a),
+    mirrored[0],
+  );
+  const mirrorNote = widest
+    ? `**How far the detector's score moves by itself:** every render was also read flipped ` +
+      `left-right (the same face and light, left and right exchanged). The widest gap ` +
+      `between the two scores is ${fixed(Math.abs(widest.result.score - widest.result.mirror_score))} ` +
+      `(${widest.image}: ${fixed(widest.result.score)}, mirrored ${fixed(widest.result.mirror_score)}); ` +
+      `the median gap is ${fixed(median(mirrored.map(({ result }) => Math.abs(result.score - result.mirror_score))))}. ` +
+      `${mirrored.filter(({ result }) => Math.abs(result.score - result.mirror_score) > 0.1).length} of ${mirrored.length} ` +
+      `renders move by more than 0.1.`
+    : '';
+  const mirrorColumn = mirrored.length > 0;
 
   const text = `# Expression fidelity: what a model of real faces reads in the face
 
@@ -224,7 +253,9 @@ ${meta.size} in the front and three-quarter views and read by face-api.js
 expression net trained on photographs of people, never on this face). Every calibrated AU is
 rendered alone at E (front view). "reads as" is the classifier's top label and its probability;
 "detector" is the face detector's score (photographs of people score above 0.9; detection
-threshold ${meta.min_confidence}, so a face it doubts is still read). Regenerate with the command below.
+threshold ${meta.min_confidence}, so a face it doubts is still read); "mirrored" is its score of the
+same render flipped left-right, which a detector indifferent to sides would score alike (shown,
+not judged). Regenerate with the command below.
 
 - Date: ${meta.date}
 - Commit: \`${meta.commit}\`${meta.dirty ? ' with uncommitted changes' : ''}
@@ -238,6 +269,8 @@ detector score reaches ${detectorGoal}.
 
 **Summary:** ${summary}
 
+${mirrorNote}
+
 ## Front view
 
 ${front.table}
@@ -250,9 +283,14 @@ ${threeQuarter.table}
 
 ## Single AUs at E (front view)
 
-| AU | name | detector | reads as |
-|---|---|---|---|
-${auRows.map(({ au, result }) => `| ${au.code} | ${au.name} | ${fixed(result.score)} | ${reading(result)} |`).join('\n')}
+| AU | name | detector |${mirrorColumn ? ' mirrored |' : ''} reads as |
+|---|---|---|${mirrorColumn ? '---|' : ''}---|
+${auRows
+  .map(({ au, result }) => {
+    const mirror = mirrorColumn ? ` ${result.mirror_score === undefined ? '-' : fixed(result.mirror_score)} |` : '';
+    return `| ${au.code} | ${au.name} | ${fixed(result.score)} |${mirror} ${reading(result)} |`;
+  })
+  .join('\n')}
 `;
   fs.writeFileSync(output, text);
   console.log(summary);

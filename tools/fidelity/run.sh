@@ -72,7 +72,7 @@ done
 render_batch "$work/single_aus.txt" "$renders/aus" --size "$size" --view front
 
 echo "fidelity: classifying $(find "$renders" -name '[0-9]*.png' | wc -l) images"
-find "$renders" -name '[0-9]*.png' | sort | xargs node "$tools/classify.mjs" --min-confidence "$min_confidence" \
+find "$renders" -name '[0-9]*.png' | sort | xargs node "$tools/classify.mjs" --min-confidence "$min_confidence" --mirror \
     >"$work/classified.jsonl" || die "the classifier failed on the renders in $renders"
 
 # The contact sheet: each view's expressions labelled with what the classifier read.
