@@ -176,6 +176,48 @@ TEST_CASE("AU4 lowers and draws the brows together") {
 
 namespace {
 
+// The least share of its rest length left to any 2 mm step of a brow's inner half (the brow head
+// to the middle of the brow, along the painted brow) once the skin has moved.
+float tightestBrowSqueeze(const Shape& shape, const char* side) {
+    const Shape rest = restShape();
+    const glm::vec3 head = rest.at((std::string("inner_brow_") + side).c_str());
+    const glm::vec3 middle = rest.at((std::string("mid_brow_") + side).c_str());
+    const int steps = static_cast<int>(std::ceil(glm::distance(head, middle) / 0.2f));
+    float tightest = 1.0f;
+    std::optional<glm::vec3> before_rest, before_moved;
+    for (int k = 0; k <= steps; ++k) {
+        const glm::vec3 p = glm::mix(head, middle, static_cast<float>(k) / steps);
+        auto at_rest = skinPointUnder(rest, p.x, p.y);
+        auto moved = skinPointUnder(shape, p.x, p.y);
+        REQUIRE(at_rest);
+        REQUIRE(moved);
+        if (before_rest)
+            tightest = std::min(tightest, glm::distance(*moved, *before_moved) /
+                                              glm::distance(*at_rest, *before_rest));
+        before_rest = at_rest;
+        before_moved = moved;
+    }
+    return tightest;
+}
+
+}  // namespace
+
+// A frown lowers the brows and draws them together without squeezing their inner ends to points:
+// with the corrugator at 1.7 the inner brow went 16 mm towards the glabella, a 2 mm step of the
+// brow's inner half kept 54% of its length and the painted brows tapered to points (now 67%).
+TEST_CASE("AU4 and anger keep the brows' inner ends blunt") {
+    for (const char* name : {"4E", "anger"}) {
+        CAPTURE(name);
+        const Shape shape = shapeOf(shippedExpressions().resolve(name), &shippedRules());
+        for (const char* side : {"left", "right"}) {
+            CAPTURE(side);
+            CHECK(tightestBrowSqueeze(shape, side) > 0.6f);
+        }
+    }
+}
+
+namespace {
+
 // The triangles `counts` selects whose facing turns more than 90 degrees from rest: skin folded
 // over itself.
 template <typename Selection>
