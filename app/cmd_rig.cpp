@@ -12,7 +12,7 @@ namespace facsimile::app {
 namespace {
 
 void printPoint(const face::Channel& c, const std::string& field, const glm::vec3& p) {
-    std::printf("    %-7s (%6.2f, %6.2f, %6.2f) cm", field.c_str(), static_cast<double>(p.x),
+    std::printf("    %-10s (%6.2f, %6.2f, %6.2f) cm", field.c_str(), static_cast<double>(p.x),
                 static_cast<double>(p.y), static_cast<double>(p.z));
     if (auto it = c.attachments.find(field); it != c.attachments.end()) {
         const glm::vec3& o = it->second.offset;
@@ -30,6 +30,10 @@ void printPlacement(const face::Channel& c) {
             break;
         case face::ChannelKind::Sphincter:
             printPoint(c, "centre", c.sphincter.centre);
+            if (c.sphincter.curved_slit) {
+                printPoint(c, "slit_start", c.sphincter.slit_start);
+                printPoint(c, "slit_end", c.sphincter.slit_end);
+            }
             break;
         case face::ChannelKind::Sheet:
             printPoint(c, "origin", c.sheet.origin);

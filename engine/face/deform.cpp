@@ -82,6 +82,21 @@ bool sheetInfluence(const SheetMuscle& m, const glm::vec3& p, VertexInfluence& o
     return true;
 }
 
+// The curved slit's height above the major axis at x along it: the parabola through the centre
+// and both slit ends, level beyond them.
+float slitHeight(const SphincterMuscle& m, const glm::vec3& minor_axis, float x) {
+    const float xs = glm::dot(m.slit_start - m.centre, m.major_axis);
+    const float ys = glm::dot(m.slit_start - m.centre, minor_axis);
+    const float xe = glm::dot(m.slit_end - m.centre, m.major_axis);
+    const float ye = glm::dot(m.slit_end - m.centre, minor_axis);
+    const float det = xs * xe * (xs - xe);  // Rig::place checks the ends lie either side
+    if (std::abs(det) < 1e-9f) return 0.0f;
+    const float a = (ys * xe - ye * xs) / det;
+    const float b = (xs * xs * ye - xe * xe * ys) / det;
+    const float at = std::clamp(x, std::min(xs, xe), std::max(xs, xe));
+    return a * at * at + b * at;
+}
+
 bool sphincterInfluence(const SphincterMuscle& m, const glm::vec3& p, VertexInfluence& out) {
     glm::vec3 minor_axis = glm::normalize(glm::cross(m.normal, m.major_axis));
     if (minor_axis.y < 0) minor_axis = -minor_axis;  // "upper" is always towards +y
@@ -101,7 +116,9 @@ bool sphincterInfluence(const SphincterMuscle& m, const glm::vec3& p, VertexInfl
         out.push = m.normal * (m.push * falloff);
         return out.gain > 0.0f || m.push != 0.0f;
     }
-    // Eye: straight towards the major axis (the slit), never past it.
+    // Eye: straight towards the slit, never past it. A curved slit passes through both canthi,
+    // so the skin beside an eye's corner closes onto the corner, not onto a line below it.
+    if (m.curved_slit) y -= slitHeight(m, minor_axis, x);
     float reach = y >= 0.0f ? m.upper_reach : m.lower_reach;
     if (reach == 0.0f || std::abs(y) < 1e-6f) return false;
     glm::vec3 to_axis = -y * minor_axis;

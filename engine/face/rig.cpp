@@ -261,6 +261,11 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
             } else {
                 m.upper_reach = named.number("upper_reach");
                 m.lower_reach = named.number("lower_reach");
+                if (named.has("slit_start") || named.has("slit_end")) {
+                    m.curved_slit = true;
+                    m.slit_start = named.point("slit_start", c.attachments);
+                    m.slit_end = named.point("slit_end", c.attachments);
+                }
             }
             break;
         }
@@ -636,6 +641,10 @@ void Rig::place(const Mesh& mesh) {
                 c.linear.head = p;
             else if (field == "centre")
                 c.sphincter.centre = p;
+            else if (field == "slit_start")
+                c.sphincter.slit_start = p;
+            else if (field == "slit_end")
+                c.sphincter.slit_end = p;
             else if (field == "origin")
                 c.sheet.origin = p;
             else if (field == "edge")
@@ -689,6 +698,17 @@ void Rig::place(const Mesh& mesh) {
         }
         if (c.kind == ChannelKind::Sheet && glm::length(c.sheet.edge - c.sheet.origin) < 1e-4f) {
             throw RigError(where + ".edge: lands on its origin on this mesh");
+        }
+        if (c.kind == ChannelKind::Sphincter && c.sphincter.curved_slit) {
+            const float xs =
+                glm::dot(c.sphincter.slit_start - c.sphincter.centre, c.sphincter.major_axis);
+            const float xe =
+                glm::dot(c.sphincter.slit_end - c.sphincter.centre, c.sphincter.major_axis);
+            if (!(xs * xe < 0.0f && std::abs(xs) > 0.1f && std::abs(xe) > 0.1f)) {
+                throw RigError(where +
+                               ".slit_end: the slit's ends must lie on either side of the centre "
+                               "along major_axis, each at least 1 mm from it, on this mesh");
+            }
         }
     }
     for (const auto& [field, at] : head_motion_.attachments) {

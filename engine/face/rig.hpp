@@ -38,7 +38,9 @@ struct LinearMuscle {
 };
 
 /// A sphincter on an ellipse. Mouth mode converges towards the centre and pushes forwards;
-/// eye mode converges towards the major axis (the lid slit) and never crosses it.
+/// eye mode converges towards the lid slit and never crosses it: the major axis, or, with
+/// slit ends given, the parabola through the centre and both ends (the canthi), held level
+/// beyond them.
 struct SphincterMuscle {
     enum class Mode { Mouth, Eye };
     Mode mode{Mode::Mouth};
@@ -52,6 +54,9 @@ struct SphincterMuscle {
     float push{};         ///< mouth: forward push in cm at activation 1
     float upper_reach{};  ///< eye: cm the upper side travels at activation 1 (negative opens)
     float lower_reach{};  ///< eye: cm the lower side travels at activation 1
+    bool curved_slit{false};  ///< eye: the slit runs through slit_start and slit_end
+    glm::vec3 slit_start{};   ///< eye: one end of the slit (a canthus)
+    glm::vec3 slit_end{};     ///< eye: the other end
 };
 
 /// A sheet muscle: parallel fibres over a rectangle, all pulling one way.

@@ -51,13 +51,15 @@ TEST_CASE("the shipped mesh: canonical skin plus eyes, cavity and teeth") {
     const auto& mesh = shippedFace().mesh;
     auto skin = mesh.partIndex("skin");
     REQUIRE(skin);
-    CHECK(mesh.parts[*skin].triangles.size() == 898 - 18 - 14 - 14);
+    // The canonical triangles less the mouth's and eyes' closing ones, plus one more for each of
+    // the 32 lid-margin edges, split at a vertex added on the margin's curve.
+    CHECK(mesh.parts[*skin].triangles.size() == 898 - 18 - 14 - 14 + 32);
     for (const char* part : {"eye_left", "eye_right", "mouth_cavity", "teeth_upper", "teeth_lower"}) {
         CAPTURE(part);
         REQUIRE(mesh.partIndex(part));
         CHECK(!mesh.parts[*mesh.partIndex(part)].triangles.empty());
     }
-    for (std::size_t v = 0; v < 468; ++v) CHECK(mesh.vertex_part[v] == *skin);
+    for (std::size_t v = 0; v < 468 + 32; ++v) CHECK(mesh.vertex_part[v] == *skin);
 }
 
 TEST_CASE("precomputed influences give the same result as the every-vertex loop") {

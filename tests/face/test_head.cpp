@@ -68,6 +68,8 @@ TEST_CASE("the shipped rig is placed on the head from its landmark file") {
             if (field == "tail") placed = c.linear.tail;
             if (field == "head") placed = c.linear.head;
             if (field == "centre") placed = c.sphincter.centre;
+            if (field == "slit_start") placed = c.sphincter.slit_start;
+            if (field == "slit_end") placed = c.sphincter.slit_end;
             if (field == "origin") placed = c.sheet.origin;
             if (field == "edge") placed = c.sheet.edge;
             if (field == "pivot") placed = c.jaw.pivot;

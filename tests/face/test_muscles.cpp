@@ -104,7 +104,9 @@ TEST_CASE("an eye sphincter at full activation closes the lid gap without crossi
             float gap = glm::dot(pose.positions[up] - pose.positions[lo], minor);
             CAPTURE(k);
             CHECK(rest_gap > 0.1f);
-            CHECK(gap >= -1e-4f);  // never crossed
+            // Never crossed: both land on the slit, which curves up to the canthi, so facing
+            // vertices a little apart along it may end a few micrometres apart in height.
+            CHECK(gap >= -1e-3f);
             CHECK(gap < 0.03f);    // closed
         }
     }

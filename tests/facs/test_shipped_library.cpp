@@ -7,6 +7,7 @@
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -631,6 +632,99 @@ TEST_CASE("AU 43, 45 and 46 close the eye, AU 46 only the left one (a wink)") {
     Shape wink = shapeOf(46);
     CHECK(wink.at("upper_eyelid_left").y - wink.at("lower_eyelid_left").y < 0.03f);
     CHECK(wink.at("upper_eyelid_right").y - wink.at("lower_eyelid_right").y > 0.4f * open);
+}
+
+// The canthi are tied to the orbit: raising or closing the lids moves the margins, not the eyes'
+// corners. The lid sphincters' slit once ran 1.2 mm below the canthi, so AU 5 at E lifted them
+// 2.3 mm and a closing lid drew them down 1.2 mm.
+TEST_CASE("the lids open and close without moving the eyes' corners") {
+    const Shape rest = restShape();
+    for (int au : {5, 41, 43, 45, 46}) {
+        CAPTURE(au);
+        const Shape shape = shapeOf(au);
+        for (const char* corner : {"eye_inner_corner_left", "eye_inner_corner_right",
+                                   "eye_outer_corner_left", "eye_outer_corner_right"}) {
+            CAPTURE(corner);
+            CHECK(glm::distance(shape.at(corner), rest.at(corner)) < 0.05f);
+        }
+    }
+}
+
+// The upper lid's margin round one eye at rest: the skin's boundary from the inner canthus to the
+// outer one, the way that runs above the other.
+std::vector<std::uint32_t> upperLidMargin(const char* side) {
+    const face::Mesh& mesh = shipped().model.mesh;
+    const auto skin = static_cast<std::uint8_t>(*mesh.partIndex("skin"));
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
+    for (const glm::uvec3& t : mesh.triangles) {
+        if (mesh.vertex_part[t.x] != skin) continue;
+        for (auto [a, b] : {std::pair{t.x, t.y}, {t.y, t.z}, {t.z, t.x}})
+            ++edges[{std::min(a, b), std::max(a, b)}];
+    }
+    std::map<std::uint32_t, std::vector<std::uint32_t>> boundary;
+    for (const auto& [edge, count] : edges) {
+        if (count != 1) continue;
+        boundary[edge.first].push_back(edge.second);
+        boundary[edge.second].push_back(edge.first);
+    }
+    const auto& rig = shipped().model.rig;
+    const auto inner =
+        static_cast<std::uint32_t>(rig.landmark(std::string("eye_inner_corner_") + side));
+    const auto outer =
+        static_cast<std::uint32_t>(rig.landmark(std::string("eye_outer_corner_") + side));
+    REQUIRE(boundary[inner].size() == 2);
+    std::vector<std::uint32_t> best;
+    float best_height = -1e9f;
+    for (std::uint32_t first : boundary[inner]) {
+        std::vector<std::uint32_t> path{inner, first};
+        while (path.back() != outer && path.size() < 64) {
+            const auto& next = boundary[path.back()];
+            REQUIRE(next.size() == 2);
+            path.push_back(next[0] == path[path.size() - 2] ? next[1] : next[0]);
+        }
+        REQUIRE(path.back() == outer);
+        float height = 0.0f;
+        for (std::uint32_t v : path)
+            height += mesh.positions[v].y / static_cast<float>(path.size());
+        if (height > best_height) {
+            best_height = height;
+            best = path;
+        }
+    }
+    return best;
+}
+
+// Seen from the front, the sharpest turn in degrees between two successive edges of the upper
+// lids' margins.
+float sharpestLidTurn(const Shape& shape) {
+    float sharpest = 0.0f;
+    for (const char* side : {"left", "right"}) {
+        const std::vector<std::uint32_t> margin = upperLidMargin(side);
+        const Shape rest = restShape();
+        for (std::size_t k = 1; k + 1 < margin.size(); ++k) {
+            // Beside the canthi the lid rises steeply from a fixed point, as an almond's tip does.
+            if (glm::distance(rest.positions[margin[k]], rest.positions[margin.front()]) < 0.4f ||
+                glm::distance(rest.positions[margin[k]], rest.positions[margin.back()]) < 0.4f)
+                continue;
+            const glm::vec2 before(shape.positions[margin[k]] - shape.positions[margin[k - 1]]);
+            const glm::vec2 after(shape.positions[margin[k + 1]] - shape.positions[margin[k]]);
+            const float turn =
+                std::atan2(before.x * after.y - before.y * after.x, glm::dot(before, after));
+            sharpest = std::max(sharpest, std::abs(turn));
+        }
+    }
+    return glm::degrees(sharpest);
+}
+
+// A lid margin is a curve. Drawn by eight straight edges, it turned up to 16 degrees at a vertex
+// away from the canthi and an opened eye looked like a polygon; with a vertex added on the curve
+// of each edge, 9 degrees.
+TEST_CASE("AU 5 and fear open the eyes into a curve, not a polygon") {
+    for (const char* name : {"5E", "fear", "surprise"}) {
+        CAPTURE(name);
+        CHECK(sharpestLidTurn(shapeOf(shippedExpressions().resolve(name), &shippedRules())) <
+              12.0f);
+    }
 }
 
 TEST_CASE("AU 61-64 turn both eyeballs the subject's way, and the lids follow a look down") {
