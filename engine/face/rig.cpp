@@ -179,6 +179,18 @@ void readFalloff(const FieldReader& r, float& start, float& end) {
     if (end <= start) r.fail("fall_end", "must be greater than fall_start");
 }
 
+// Whether a curved lid slit's ends lie either side of the sphincter's centre along its major
+// axis, each at least 1 mm from it (else the parabola through them is not a slit).
+bool slitEndsStraddleCentre(const SphincterMuscle& m) {
+    const float xs = glm::dot(m.slit_start - m.centre, m.major_axis);
+    const float xe = glm::dot(m.slit_end - m.centre, m.major_axis);
+    return xs * xe < 0.0f && std::abs(xs) > 0.1f && std::abs(xe) > 0.1f;
+}
+
+constexpr const char* kSlitEndsMessage =
+    "the slit's ends must lie on either side of the centre along major_axis, each at least 1 mm "
+    "from it";
+
 Channel parseChannel(const json& object, const std::string& origin, std::size_t index) {
     std::string path = "channels[" + std::to_string(index) + "]";
     FieldReader r(object, origin, path);
@@ -265,6 +277,12 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
                     m.curved_slit = true;
                     m.slit_start = named.point("slit_start", c.attachments);
                     m.slit_end = named.point("slit_end", c.attachments);
+                    // Points given by landmark are checked where they land (Rig::place).
+                    const bool placed_later = c.attachments.count("centre") ||
+                                              c.attachments.count("slit_start") ||
+                                              c.attachments.count("slit_end");
+                    if (!placed_later && !slitEndsStraddleCentre(m))
+                        named.fail("slit_end", kSlitEndsMessage);
                 }
             }
             break;
@@ -699,16 +717,9 @@ void Rig::place(const Mesh& mesh) {
         if (c.kind == ChannelKind::Sheet && glm::length(c.sheet.edge - c.sheet.origin) < 1e-4f) {
             throw RigError(where + ".edge: lands on its origin on this mesh");
         }
-        if (c.kind == ChannelKind::Sphincter && c.sphincter.curved_slit) {
-            const float xs =
-                glm::dot(c.sphincter.slit_start - c.sphincter.centre, c.sphincter.major_axis);
-            const float xe =
-                glm::dot(c.sphincter.slit_end - c.sphincter.centre, c.sphincter.major_axis);
-            if (!(xs * xe < 0.0f && std::abs(xs) > 0.1f && std::abs(xe) > 0.1f)) {
-                throw RigError(where +
-                               ".slit_end: the slit's ends must lie on either side of the centre "
-                               "along major_axis, each at least 1 mm from it, on this mesh");
-            }
+        if (c.kind == ChannelKind::Sphincter && c.sphincter.curved_slit &&
+            !slitEndsStraddleCentre(c.sphincter)) {
+            throw RigError(where + ".slit_end: " + kSlitEndsMessage + ", on this mesh");
         }
     }
     for (const auto& [field, at] : head_motion_.attachments) {

@@ -296,3 +296,24 @@ TEST_CASE("a jaw's corner weight outside 0..1 or a corner radius not above 0 is 
     CHECK(rig.channel(0).jaw.corner_weight == doctest::Approx(0.3f));
     CHECK(rig.channel(0).jaw.corner_radius == doctest::Approx(1.2f));
 }
+
+TEST_CASE("a curved lid slit whose ends do not straddle the centre is refused by name") {
+    const auto eyeWith = [](const std::string& slit) {
+        return R"({"format": "facsimile.rig", "version": 1,
+        "channels": [{"name": "Lid", "kind": "sphincter", "mode": "eye", "range": [0, 1],
+          "centre": [0, 0, 0], "major_axis": [1, 0, 0], "normal": [0, 0, 1], "semi_major": 2,
+          "semi_minor": 1, "depth": 1, "upper_reach": 0.5, "lower_reach": 0.2, )" +
+               slit + "}]}";
+    };
+    CHECK_THROWS_WITH_AS(
+        face::Rig::parse(eyeWith(R"("slit_start": [0.5, 0.1, 0], "slit_end": [1.5, 0.1, 0])"),
+                         "rig.json"),
+        doctest::Contains("channels.Lid.slit_end: the slit's ends must lie on either side"),
+        face::RigError);
+    CHECK_THROWS_WITH_AS(face::Rig::parse(eyeWith(R"("slit_start": [-1.5, 0.1, 0])"), "rig.json"),
+                         doctest::Contains("channels.Lid.slit_end"), face::RigError);
+    const face::Rig rig = face::Rig::parse(
+        eyeWith(R"("slit_start": [-1.5, 0.1, 0], "slit_end": [1.5, 0.12, 0])"), "rig.json");
+    CHECK(rig.channel(0).sphincter.curved_slit);
+    CHECK(rig.channel(0).sphincter.slit_end.y == doctest::Approx(0.12f));
+}

@@ -112,6 +112,28 @@ TEST_CASE("an eye sphincter at full activation closes the lid gap without crossi
     }
 }
 
+// The lid channels whose slit runs through the canthi leave the canthi where they are, opening
+// or closing, while the lid between them moves.
+TEST_CASE("an eye sphincter on a slit through the canthi leaves the canthi still") {
+    const auto& model = shippedFace();
+    int curved = 0;
+    for (const auto& channel : model.rig.channels()) {
+        if (channel.kind != face::ChannelKind::Sphincter || !channel.sphincter.curved_slit)
+            continue;
+        ++curved;
+        CAPTURE(channel.name);
+        const std::string side = channel.name.starts_with("Left") ? "left" : "right";
+        const auto pose = deformed({{channel.name, channel.max_value}});
+        for (const std::string corner : {"eye_inner_corner_", "eye_outer_corner_"}) {
+            CAPTURE(corner);
+            CHECK(glm::distance(pose.at(corner + side), rest((corner + side).c_str())) < 1e-4f);
+        }
+        CHECK(glm::distance(pose.at("upper_eyelid_" + side),
+                            rest(("upper_eyelid_" + side).c_str())) > kVisible);
+    }
+    CHECK(curved == 6);  // levator, palpebral orbicularis and lid droop, each side
+}
+
 TEST_CASE("a partial eye sphincter narrows the eye") {
     auto pose = deformed({{"Left_Orbicularis_Oculi", 0.5f}});
     float rest_gap = rest("upper_eyelid_left").y - rest("lower_eyelid_left").y;
