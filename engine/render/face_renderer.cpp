@@ -16,6 +16,9 @@
 namespace facsimile::render {
 namespace {
 
+// The mesh parts (face.obj groups) inside the mouth: shaded by their vertex colours alone.
+constexpr const char* kMouthInteriorParts[] = {"mouth_cavity", "tongue"};
+
 constexpr const char* kFaceVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
@@ -45,7 +48,10 @@ void main() {
 
 // Skin: wrapped diffuse (a cheap stand-in for light scattering under the skin), a soft
 // specular, a cool rim light; linear lighting with gamma at the end. Eyeballs (v_material -1)
-// take a small sharp catchlight instead of the skin's sheen and rim.
+// take a small sharp catchlight instead of the skin's sheen and rim. The inside of the mouth
+// (v_material -2 to -3) takes no rim light and the key's highlight only as far as light reaches
+// in: the lips and cheeks hide it, and lit like skin its back wall shows a glassy streak and the
+// tongue a blue edge.
 constexpr const char* kFaceFragment = R"(#version 330 core
 in vec3 v_position;
 in vec3 v_normal;
@@ -112,7 +118,13 @@ void main() {
     float specular = pow(max(dot(n, half_dir), 0.0), 40.0) * 0.12;
     vec3 light = vec3(1.0, 0.96, 0.90) * key * 1.05 + vec3(0.55, 0.62, 0.75) * fill * 0.35 +
                  vec3(0.25, 0.22, 0.22);
-    if (v_material < -0.5) {
+    if (v_material < -1.5) {
+        // Inside the mouth: the rim light is behind the head, and the key light reaches in as far
+        // as the vertex colours say (their share of the part's brightest, carried as -2 - share).
+        float reach = clamp(-2.0 - v_material, 0.0, 1.0);
+        specular *= reach * reach * reach;
+        rim = 0.0;
+    } else if (v_material < -0.5) {
         // The wet cornea mirrors a soft box a little above and right of the camera, as in a
         // portrait: without it the eyes look painted on.
         vec3 catch_half = normalize(normalize(vec3(0.3, 0.35, 1.0)) + view_dir);
@@ -357,13 +369,31 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
             textured_ids.push_back(v);
         }
     }
-    // The eyeballs the rig turns are marked -1 so the shader shades them as eyes (untextured).
+    // The eyeballs the rig turns are marked -1 so the shader shades them as eyes, the inside of
+    // the mouth -2 minus the share of light that reaches it (both untextured).
     std::vector<float> material = textured;
-    for (const auto& eye : model.rig.eyeMotion().eyes) {
-        const auto part = mesh.partIndex(eye.part);
-        if (!part) continue;
+    const auto markPart = [&](const std::string& name, float code) {
+        const auto part = mesh.partIndex(name);
+        if (!part) return;
         for (std::size_t v = 0; v < n; ++v)
-            if (mesh.vertex_part[v] == *part && textured[v] == 0.0f) material[v] = -1.0f;
+            if (mesh.vertex_part[v] == *part && textured[v] == 0.0f) material[v] = code;
+    };
+    for (const auto& eye : model.rig.eyeMotion().eyes) markPart(eye.part, -1.0f);
+    for (const char* inside : kMouthInteriorParts) {
+        const auto part = mesh.partIndex(inside);
+        if (!part) continue;
+        float brightest = 0.0f;
+        for (std::size_t v = 0; v < n; ++v) {
+            if (mesh.vertex_part[v] == *part)
+                brightest =
+                    std::max({brightest, mesh.colours[v].r, mesh.colours[v].g, mesh.colours[v].b});
+        }
+        for (std::size_t v = 0; v < n; ++v) {
+            if (mesh.vertex_part[v] != *part || textured[v] != 0.0f) continue;
+            const glm::vec3& c = mesh.colours[v];
+            const float share = brightest > 0.0f ? std::max({c.r, c.g, c.b}) / brightest : 1.0f;
+            material[v] = -2.0f - share;
+        }
     }
     for (std::size_t v = 0; v < n && !textured_ids.empty(); ++v) {
         if (textured[v] > 0.0f) continue;

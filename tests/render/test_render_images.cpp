@@ -2,8 +2,10 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <glm/gtc/matrix_transform.hpp>
+#include <utility>
 
 #include "face/face_model.hpp"
 #include "render/offscreen_renderer.hpp"
@@ -114,4 +116,49 @@ TEST_CASE("PNG files are written whole or not at all") {
         CHECK(entry.path().filename().string().find(".tmp-") == std::string::npos);
     }
     std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("the inside of an open mouth shows no glassy streak of the key light's highlight") {
+    // Lit like skin, the mouth's back wall showed a pale vertical streak (23 and 39 pixels here):
+    // the key light reaches in only as far as the opening lets it.
+    const auto& model = shippedFace();
+    render::OffscreenRenderer renderer(model);
+    constexpr int kSize = 800;
+    // Fear's mouth: the jaw dropped, the lips stretched sideways (the shipped library's channels).
+    std::vector<float> open(model.rig.channelCount(), 0.0f);
+    for (const auto& [channel, value] : {std::pair{"Jaw", 0.5f},
+                                         {"Left_Risorius", 1.2f},
+                                         {"Right_Risorius", 1.2f},
+                                         {"Left_Angular_Depressor", 0.45f},
+                                         {"Right_Angular_Depressor", 0.45f},
+                                         {"Orbicularis_Oris_Marginal", 0.35f}})
+        open[*model.rig.channelIndex(channel)] = value;
+    std::vector<glm::vec3> positions, normals;
+    model.deform(open, positions, normals);
+    const auto at = [&](const char* landmark) {
+        return positions[static_cast<std::size_t>(model.rig.landmark(landmark))];
+    };
+    for (auto view : {render::ViewPreset::Front, render::ViewPreset::ThreeQuarter}) {
+        CAPTURE(static_cast<int>(view));
+        const auto camera = render::OrbitCamera::preset(view);
+        const render::Image image = renderer.render(open, camera, {}, kSize, kSize);
+        // The middle of the opening: a third of the way in from each inner lip, as wide as high.
+        const glm::ivec2 top = project(camera, at("upper_inner_lip"), kSize, kSize);
+        const glm::ivec2 bottom = project(camera, at("lower_inner_lip"), kSize, kSize);
+        const int height = bottom.y - top.y;
+        REQUIRE(height > 15);
+        int pixels = 0, greyish = 0;
+        for (int y = top.y + height / 3; y < bottom.y - height / 3; ++y) {
+            for (int x = top.x - height / 2; x < top.x + height / 2; ++x) {
+                const auto* p = &image.rgba[(static_cast<std::size_t>(y) * kSize + x) * 4];
+                ++pixels;
+                // A highlight is pale grey where the cavity is a deep red and the lips pink.
+                const int high = std::max({p[0], p[1], p[2]}), low = std::min({p[0], p[1], p[2]});
+                if (high > 70 && low > 0.7 * high) ++greyish;
+            }
+        }
+        INFO(greyish << " of " << pixels << " pixels in the opening's middle are pale");
+        CHECK(pixels > 200);
+        CHECK(greyish < pixels / 100);
+    }
 }
