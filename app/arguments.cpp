@@ -183,4 +183,49 @@ void addOpenFaceOptions(CLI::App& command, OpenFaceArguments& args) {
         ->capture_default_str();
 }
 
+render::OrbitCamera CameraArguments::camera() const {
+    auto preset = render::parseViewPreset(view);
+    if (!preset)
+        throw CommandError("--view '" + view + "': expected front, three-quarter, left or right");
+    render::OrbitCamera camera = render::OrbitCamera::preset(*preset);
+    if (yaw) {
+        if (!(*yaw >= -180.0 && *yaw <= 180.0))
+            throw CommandError("--yaw " + stream::shortestNumber(*yaw) +
+                               ": expected -180 to 180 degrees (0 faces the face, 90 the "
+                               "subject's left side)");
+        camera.yaw_degrees = static_cast<float>(*yaw);
+    }
+    if (pitch) {
+        if (!(*pitch >= -80.0 && *pitch <= 80.0))
+            throw CommandError("--pitch " + stream::shortestNumber(*pitch) +
+                               ": expected -80 to 80 degrees (+ looks from above)");
+        camera.pitch_degrees = static_cast<float>(*pitch);
+    }
+    if (!(zoom >= 0.5 && zoom <= 4.0)) {
+        throw CommandError("--zoom " + stream::shortestNumber(zoom) +
+                           ": expected 0.5 to 4 (1 frames head and neck)");
+    }
+    camera.zoom(static_cast<float>(1.0 / zoom));
+    return camera;
+}
+
+void addCameraOptions(CLI::App& command, CameraArguments& args, const std::string& what) {
+    command.add_option("--view", args.view, what + ": front, three-quarter, left or right")
+        ->capture_default_str();
+    command.add_option("--yaw", args.yaw,
+                       what +
+                           ": degrees round the head, in place of the view's (0 faces the "
+                           "face, + from the subject's left; three-quarter is 35)");
+    command.add_option("--pitch", args.pitch,
+                       what +
+                           ": degrees up or down, in place of the view's (+ from above; "
+                           "three-quarter is 6)");
+    command
+        .add_option("--zoom", args.zoom,
+                    what +
+                        ": closer than the portrait framing by this factor (2 fills the image "
+                        "with the face)")
+        ->capture_default_str();
+}
+
 }  // namespace facsimile::app

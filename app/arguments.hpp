@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "facs/expressions.hpp"
+#include "render/camera.hpp"
 #include "stream/encoding.hpp"
 #include "stream/extension.hpp"
 #include "stream/source.hpp"
@@ -31,6 +32,21 @@ struct OpenFaceArguments {
 };
 /// Adds --no-pose, --no-gaze, --baseline and --baseline-seconds to `command`.
 void addOpenFaceOptions(CLI::App& command, OpenFaceArguments& args);
+
+/// The camera switches of `render` and `play --frames`: a view preset, angles that replace the
+/// preset's, and a zoom. The suite's viewport shows its camera as these switches, so a view
+/// found by orbiting there can be rendered in batch.
+struct CameraArguments {
+    std::string view{"front"};
+    std::optional<double> yaw;    ///< degrees round the head; + from the subject's left
+    std::optional<double> pitch;  ///< degrees; + from above
+    double zoom{1.0};
+    /// Throws CommandError for an unknown --view, a --yaw outside -180..180, a --pitch outside
+    /// -80..80 or a --zoom outside 0.5..4.
+    render::OrbitCamera camera() const;
+};
+/// Adds --view, --yaw, --pitch and --zoom to `command`; `what` says what they frame.
+void addCameraOptions(CLI::App& command, CameraArguments& args, const std::string& what);
 
 struct ImageSize {
     int width = 1024;

@@ -50,6 +50,7 @@ struct PlayArguments {
     std::string stats;
     std::string frames;
     std::string size = "640x480";
+    CameraArguments camera;  ///< the view of --frames
     int fps = 60;
     bool verbose = false;
     std::string extensions;
@@ -219,8 +220,9 @@ void runPlay(PlayArguments& args) {
                            std::to_string(kMaxReconnects));
     if (const auto problems = stream::validate(args.settings); !problems.empty())
         throw CommandError(describeProblems(problems));
-    // Parsed even without --frames, so a bad --size is reported before connecting.
+    // Parsed even without --frames, so a bad --size or view is reported before connecting.
     const ImageSize size = parseImageSize(args.size);
+    const render::OrbitCamera camera = args.camera.camera();
 
     face::FaceModel model = face::FaceModel::loadDefault();
     stream::PlayerResources resources = loadResources(args, model);
@@ -340,9 +342,9 @@ void runPlay(PlayArguments& args) {
                     player->waitForChange(snapshot.version, std::chrono::milliseconds(100));
                 continue;
             }
-            render::Image image = renderer->render(
-                withIdle(frame.activations), render::OrbitCamera::preset(render::ViewPreset::Front),
-                render::RenderOptions{}, size.width, size.height);
+            render::Image image =
+                renderer->render(withIdle(frame.activations), camera, render::RenderOptions{},
+                                 size.width, size.height);
             char name[32];
             std::snprintf(name, sizeof name, "frame_%06zu.png", frame_index++);
             render::writePng(frames_dir / name, image);
@@ -433,6 +435,7 @@ void addPlayCommand(CLI::App& app) {
                         "write every rendered frame as PNG into this folder");
     command->add_option("--size", args->size, "frame size WIDTHxHEIGHT for --frames")
         ->capture_default_str();
+    addCameraOptions(*command, args->camera, "--frames");
     command->add_option("--fps", args->fps, "update rate; with --frames the animation's frame rate")
         ->capture_default_str();
     command->add_flag("-v,--verbose", args->verbose, "print every packet as it arrives");

@@ -11,7 +11,6 @@
 #include "commands.hpp"
 #include "facs_session.hpp"
 #include "render/contact_sheet.hpp"
-#include "stream/number_format.hpp"
 #include "render/offscreen_renderer.hpp"
 
 namespace facsimile::app {
@@ -27,8 +26,7 @@ struct RenderArguments {
     std::string mixer = "average";
     bool no_rules = false;
     std::string size = "1024x768";
-    std::string view = "front";
-    double zoom = 1.0;
+    CameraArguments camera;
     std::string heat;
     bool wireframe = false;
     bool overlay = false;
@@ -88,16 +86,7 @@ class StimulusRenderer {
     explicit StimulusRenderer(const RenderArguments& args)
         : args_(args), session_(FacsSession::load(args.library)), renderer_(session_.face) {
         size_ = parseImageSize(args.size);
-        auto view = render::parseViewPreset(args.view);
-        if (!view)
-            throw CommandError("--view '" + args.view +
-                               "': expected front, three-quarter, left or right");
-        camera_ = render::OrbitCamera::preset(*view);
-        if (!(args.zoom >= 0.5 && args.zoom <= 4.0)) {
-            throw CommandError("--zoom " + stream::shortestNumber(args.zoom) +
-                               ": expected 0.5 to 4 (1 frames head and neck)");
-        }
-        camera_.zoom(static_cast<float>(1.0 / args.zoom));
+        camera_ = args.camera.camera();
         mixer_ = parseMixerOption(args.mixer);
         options_.wireframe = args.wireframe;
         options_.muscle_overlay = args.overlay;
@@ -215,13 +204,7 @@ void addRenderCommand(CLI::App& app) {
     command->add_option("--mixer", args->mixer, "average or maximum")->capture_default_str();
     command->add_flag("--no-rules", args->no_rules, "skip the co-occurrence rules");
     command->add_option("--size", args->size, "image size WIDTHxHEIGHT")->capture_default_str();
-    command->add_option("--view", args->view, "front, three-quarter, left or right")
-        ->capture_default_str();
-    command
-        ->add_option(
-            "--zoom", args->zoom,
-            "closer than the portrait framing by this factor (2 fills the image with the face)")
-        ->capture_default_str();
+    addCameraOptions(*command, args->camera, "the camera");
     command->add_flag("--wireframe", args->wireframe, "draw the mesh edges over the face");
     command->add_flag("--overlay", args->overlay,
                       "draw the muscles: lines, ellipses, sheets and the jaw pivot");

@@ -151,6 +151,12 @@ add_test(NAME "app: render refuses a bad size"
          COMMAND ${EXPECT_FAILURE} "--size '12by7'" ${FACSIMILE_EXE} render --size 12by7 -o x.png)
 add_test(NAME "app: render refuses a bad view"
          COMMAND ${EXPECT_FAILURE} "--view 'top'" ${FACSIMILE_EXE} render --view top -o x.png)
+add_test(NAME "app: render --yaw and --pitch replace the view's angles"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/render_angles.sh ${FACSIMILE_EXE})
+add_test(NAME "app: render refuses a yaw past half a turn"
+         COMMAND ${EXPECT_FAILURE} "--yaw 190" ${FACSIMILE_EXE} render --yaw 190 -o x.png)
+add_test(NAME "app: play refuses a pitch past 80 degrees before connecting"
+         COMMAND ${EXPECT_FAILURE} "--pitch 81" ${FACSIMILE_EXE} play 1 --frames x --pitch 81)
 add_test(NAME "app: render into a missing folder says why"
          COMMAND ${EXPECT_FAILURE} "no/such/folder/x.png" ${FACSIMILE_EXE} render -o /no/such/folder/x.png)
 add_test(NAME "app: blend shows the rules that fired"
@@ -296,6 +302,13 @@ add_test(NAME "app: play refuses a negative silence timeout"
 add_test(NAME "app: play refuses a negative --reconnect"
          COMMAND ${EXPECT_FAILURE} "--reconnect -1 is outside 0..1000" ${FACSIMILE_EXE} play 9999
                  --reconnect -1)
+add_test(NAME "app: play --frames renders the stream from a turned, closer camera"
+         COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
+                 ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --speed 20
+                 --frames ${CMAKE_CURRENT_BINARY_DIR}/play-frames-turned --size 96x96 --fps 10
+                 --view three-quarter --yaw -30 --zoom 1.5)
+set_tests_properties("app: play --frames renders the stream from a turned, closer camera" PROPERTIES
+                     PASS_REGULAR_EXPRESSION "wrote [1-9][0-9]* frames \\(96x96, 10 fps\\)")
 add_test(NAME "app: play --reconnect plays on after the server restarts"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_restart_play.sh ${FACSIMILE_EXE}
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt)
@@ -308,7 +321,7 @@ add_subdirectory(fuzz)
 # non-zero, and under the sanitizers on a sanitizer report.
 get_property(all_tests DIRECTORY PROPERTY TESTS)
 foreach(test_name ${all_tests})
-  if(test_name MATCHES "^app: (render|the suite|bench)" OR test_name MATCHES "^bench: rendering")
+  if(test_name MATCHES "^app: (render|the suite|bench|play --frames)" OR test_name MATCHES "^bench: rendering")
     set_property(TEST "${test_name}" APPEND PROPERTY LABELS gl)
     if(FACSIMILE_GL_TEST_ENVIRONMENT)
       set_tests_properties("${test_name}" PROPERTIES ${FACSIMILE_GL_TEST_ENVIRONMENT})

@@ -3,6 +3,7 @@
 #include <epoxy/gl.h>
 #include <imgui.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 
@@ -15,6 +16,11 @@ namespace {
 // fill it: with no multisampling, about a third of the settled drawing's cost on llvmpipe, and
 // softer rather than jagged while it moves.
 constexpr float kMovingScale = 0.75f;
+
+// Rounded for display; adding zero turns a -0 into 0, so a camera just left of front reads 0.
+float wholeDegrees(float degrees) {
+    return std::round(degrees) + 0.0f;
+}
 
 }  // namespace
 
@@ -169,7 +175,12 @@ void ViewportPanel::draw(SuiteState& state) {
         }
     }
     ImGui::SetCursorScreenPos(ImVec2(origin.x + 8, origin.y + 6));
-    ImGui::TextDisabled("drag to orbit, wheel to zoom, double-click to reset");
+    // The camera as `render` and `play --frames` take it, so a view found here renders in batch.
+    const float zoom = render::OrbitCamera{}.distance / state.camera.distance;
+    ImGui::TextDisabled(
+        "--yaw %.0f --pitch %.0f --zoom %.2g    drag to orbit, wheel to zoom, "
+        "double-click to reset",
+        wholeDegrees(state.camera.yaw_degrees), wholeDegrees(state.camera.pitch_degrees), zoom);
 }
 
 }  // namespace facsimile::ui

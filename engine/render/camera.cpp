@@ -34,7 +34,12 @@ void OrbitCamera::orbit(float d_yaw, float d_pitch) {
     pitch_degrees = std::clamp(pitch_degrees + d_pitch, -80.0f, 80.0f);
 }
 
-void OrbitCamera::zoom(float factor) { distance = std::clamp(distance * factor, 12.0f, 150.0f); }
+// The portrait distance over 4 to twice it: the range `render --zoom` takes (0.5 to 4), so every
+// zoom the viewport reaches can be rendered again.
+void OrbitCamera::zoom(float factor) {
+    const float portrait = OrbitCamera{}.distance;
+    distance = std::clamp(distance * factor, portrait / 4.0f, portrait * 2.0f);
+}
 
 glm::vec3 OrbitCamera::eye() const {
     float yaw = glm::radians(yaw_degrees);

@@ -24,7 +24,7 @@ struct OrbitCamera {
 
     static OrbitCamera preset(ViewPreset view);
     void orbit(float d_yaw, float d_pitch);
-    void zoom(float factor);  ///< distance *= factor, clamped to a useful range
+    void zoom(float factor);  ///< distance *= factor, within a quarter to twice the portrait's
 
     glm::vec3 eye() const;
     glm::mat4 view() const;

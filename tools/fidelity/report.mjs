@@ -165,21 +165,42 @@ function verdict(result, expected) {
   return reasons.length === 0 ? 'PASS' : `FAIL (${reasons.join(', ')})`;
 }
 
-function expressionTable(results, expressions, view) {
+// The view's own render and those turned by each offset (renders/VIEW@OFFSET): how many read as
+// the expression, and the range of the detector's score over them.
+function nearbyViews(results, view, e, i, offsets) {
+  const all = [lookup(results, view, e.name, i), ...offsets.map((o) => lookup(results, `${view}@${o}`, e.name, i))];
+  const expected = expectedLabel[e.name];
+  const reads = all.filter((r) => r.detected && r.top === expected).length;
+  const scores = all.map((r) => r.score);
+  return { reads, count: all.length, low: Math.min(...scores), high: Math.max(...scores) };
+}
+
+function expressionTable(results, expressions, view, offsets) {
   const mirrorColumn = expressions.some((e, i) => lookup(results, view, e.name, i).mirror_score !== undefined);
+  const nearbyColumn = offsets.length > 0;
   const rows = [
-    `| expression | AUs | expected | reads as | p(expected) | detector |${mirrorColumn ? ' mirrored |' : ''} result |`,
-    `|---|---|---|---|---|---|${mirrorColumn ? '---|' : ''}---|`,
+    `| expression | AUs | expected | reads as | p(expected) | detector |${mirrorColumn ? ' mirrored |' : ''}` +
+      `${nearbyColumn ? ' nearby views |' : ''} result |`,
+    `|---|---|---|---|---|---|${mirrorColumn ? '---|' : ''}${nearbyColumn ? '---|' : ''}---|`,
   ];
-  const outcome = { readsAsItself: 0, neutralReadsNeutral: false, scores: [] };
+  const outcome = { readsAsItself: 0, neutralReadsNeutral: false, scores: [], nearbyReads: 0, nearbyCount: 0 };
   expressions.forEach((e, i) => {
     const result = lookup(results, view, e.name, i);
     const expected = expectedLabel[e.name];
     const pExpected = result.detected ? fixed(result.expressions[expected] ?? 0) : '-';
+    let nearby = '';
+    if (nearbyColumn) {
+      const n = nearbyViews(results, view, e, i, offsets);
+      nearby = ` ${n.reads}/${n.count} (${fixed(n.low)}-${fixed(n.high)}) |`;
+      if (e.name !== 'neutral') {
+        outcome.nearbyReads += n.reads;
+        outcome.nearbyCount += n.count;
+      }
+    }
     rows.push(
       `| ${e.name} | ${e.aus || '-'} | ${expected} | ${reading(result)} | ${pExpected} | ` +
-        `${fixed(result.score)} |${mirrorColumn ? ` ${result.mirror_score === undefined ? '-' : fixed(result.mirror_score)} |` : ''} ` +
-        `${verdict(result, expected)} |`,
+        `${fixed(result.score)} |${mirrorColumn ? ` ${result.mirror_score === undefined ? '-' : fixed(result.mirror_score)} |` : ''}` +
+        `${nearby} ${verdict(result, expected)} |`,
     );
     const readsAsItself = result.detected && result.top === expected;
     if (e.name === 'neutral') outcome.neutralReadsNeutral = readsAsItself;
@@ -198,8 +219,9 @@ function writeMarkdown(options) {
   const expressions = basicExpressions(dataDir);
   const aus = calibratedAus(dataDir);
 
-  const front = expressionTable(results, expressions, 'front');
-  const threeQuarter = expressionTable(results, expressions, 'three-quarter');
+  const offsets = meta.nearby_yaw_offsets ?? [];
+  const front = expressionTable(results, expressions, 'front', offsets);
+  const threeQuarter = expressionTable(results, expressions, 'three-quarter', offsets);
   const expressionScores = [...front.outcome.scores, ...threeQuarter.outcome.scores];
   const auRows = aus.map((au, i) => {
     const result = lookup(results, 'aus', `AU${au.code}`, i);
@@ -244,6 +266,18 @@ function writeMarkdown(options) {
       `renders move by more than 0.1.`
     : '';
   const mirrorColumn = mirrored.length > 0;
+  const signed = (o) => (o > 0 ? `+${o}` : `${o}`);
+  const nearbyNote =
+    offsets.length > 0
+      ? `**How far a reading holds:** each expression was also rendered with the camera turned ` +
+        `${offsets.map(signed).join(', ')} degrees round its view (pitch kept), a change in where a ` +
+        `viewer stands that no one would call another expression. "nearby views" counts the ` +
+        `${offsets.length + 1} views (the view's own and the turned ones) that read as the expression, with ` +
+        `the range of the detector's score over them. Over the six expressions: front ` +
+        `${front.outcome.nearbyReads} of ${front.outcome.nearbyCount} read as themselves, three-quarter ` +
+        `${threeQuarter.outcome.nearbyReads} of ${threeQuarter.outcome.nearbyCount}. The goal is judged ` +
+        `on the views' own renders only.`
+      : '';
 
   const text = `# Expression fidelity: what a model of real faces reads in the face
 
@@ -270,6 +304,8 @@ detector score reaches ${detectorGoal}.
 **Summary:** ${summary}
 
 ${mirrorNote}
+
+${nearbyNote}
 
 ## Front view
 

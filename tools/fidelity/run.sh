@@ -70,6 +70,17 @@ for view in front three-quarter; do
     render_batch "$work/expressions.txt" "$renders/$view" --size "$size" --view "$view"
 done
 render_batch "$work/single_aus.txt" "$renders/aus" --size "$size" --view front
+# How far a reading holds: the expressions again with the camera turned a few degrees either way
+# round each view (its pitch kept), into renders/VIEW@OFFSET; the report counts the views that
+# read as the expression.
+nearby_offsets=(-4 -2 2 4)
+declare -A view_yaw=([front]=0 [three-quarter]=35)
+for view in front three-quarter; do
+    for offset in "${nearby_offsets[@]}"; do
+        render_batch "$work/expressions.txt" "$renders/$view@$offset" --size "$size" --view "$view" \
+            --yaw $((view_yaw[$view] + offset))
+    done
+done
 
 echo "fidelity: classifying $(find "$renders" -name '[0-9]*.png' | wc -l) images"
 find "$renders" -name '[0-9]*.png' | sort | xargs node "$tools/classify.mjs" --min-confidence "$min_confidence" --mirror \
@@ -93,7 +104,7 @@ other_binary=false
 cat >"$work/meta.json" <<EOF
 {"date": "$(date -u '+%Y-%m-%d %H:%M UTC')", "commit": "$(git rev-parse --short HEAD)", "dirty": $dirty,
  "command": "make fidelity", "other_binary": $other_binary, "seconds": $seconds, "size": "$size",
- "min_confidence": $min_confidence,
+ "min_confidence": $min_confidence, "nearby_yaw_offsets": [$(IFS=,; echo "${nearby_offsets[*]}")],
  "face_api": "$(node -p "require('$FIDELITY_MODULES/@vladmandic/face-api/package.json').version")"}
 EOF
 node "$tools/report.mjs" markdown --classified "$work/classified.jsonl" --renders "$renders" \

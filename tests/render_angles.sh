@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# render_angles.sh FACSIMILE: --yaw and --pitch replace the view's angles. Naming the
+# three-quarter view's own angles (35, 6) must give its image byte for byte; another yaw must not.
+set -u
+exe=$1
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+render() { # FILE ARGS...
+  local file=$1
+  shift
+  "$exe" render fear --size 160x160 -o "$out/$file" "$@" >/dev/null || {
+    echo "render $* failed"
+    exit 1
+  }
+}
+render preset.png --view three-quarter
+render angles.png --yaw 35 --pitch 6
+render turned.png --view three-quarter --yaw 20
+if ! cmp -s "$out/preset.png" "$out/angles.png"; then
+  echo "--yaw 35 --pitch 6 did not draw the three-quarter view"
+  exit 1
+fi
+if cmp -s "$out/preset.png" "$out/turned.png"; then
+  echo "--yaw 20 drew the same image as the three-quarter view's 35 degrees"
+  exit 1
+fi
+echo "--yaw and --pitch replace the view's angles"
