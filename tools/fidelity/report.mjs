@@ -79,6 +79,28 @@ function calibratedAus(dataDir) {
     .map((code) => ({ code, name: catalogue.units?.[code]?.name ?? '' }));
 }
 
+/// The calibrated AUs that only turn the head (every channel of kind "head" with a yaw, pitch or
+/// roll motion in data/face/rig.json), each with the view of the neutral head that shows the same
+/// pose: the camera turned the other way for yaw and pitch, the image rolled for roll.
+function headPoses(dataDir) {
+  const rig = readJson(path.join(dataDir, 'face', 'rig.json'));
+  const library = readJson(path.join(dataDir, 'au_library.json'));
+  const turns = new Map(
+    (rig.channels || [])
+      .filter((c) => c.kind === 'head' && ['yaw', 'pitch', 'roll'].includes(c.motion))
+      .map((c) => [c.name, c]),
+  );
+  const poses = [];
+  for (const au of calibratedAus(dataDir)) {
+    const muscles = Object.entries(library.units[au.code].muscles || {});
+    if (muscles.length === 0 || !muscles.every(([name]) => turns.has(name))) continue;
+    const pose = { ...au, yaw: 0, pitch: 0, roll: 0 };
+    for (const [name, activation] of muscles) pose[turns.get(name).motion] += turns.get(name).amount * activation;
+    poses.push({ ...pose, cameraYaw: -pose.yaw, cameraPitch: -pose.pitch });
+  }
+  return poses;
+}
+
 // The same stem render --batch gives a stimulus (app/cmd_render.cpp fileStem).
 function batchImageName(label, index) {
   return `${String(index + 1).padStart(2, '0')}_${label.replace(/[^A-Za-z0-9]/g, '_').slice(0, 48)}.png`;
@@ -94,6 +116,10 @@ function writeStimuli(options) {
   const aus = calibratedAus(dataDir).map((au) => `AU${au.code} = ${au.code}`);
   if (aus.length === 0) fail(`${path.join(dataDir, 'au_library.json')} calibrates no single AU`);
   fs.writeFileSync(path.join(outDir, 'single_aus.txt'), header + aus.join('\n') + '\n');
+  // CODE CAMERA_YAW CAMERA_PITCH ROLL for run.sh: the neutral head seen as each head AU at E
+  // shows it, and the rolls the photograph baseline is read at.
+  const poses = headPoses(dataDir).map((p) => `${p.code} ${p.cameraYaw} ${p.cameraPitch} ${p.roll}`);
+  fs.writeFileSync(path.join(outDir, 'head_poses.txt'), poses.join('\n') + (poses.length ? '\n' : ''));
 }
 
 /// The classifier's lines keyed by image path relative to `rendersDir`.
@@ -210,6 +236,77 @@ function expressionTable(results, expressions, view, offsets) {
   return { table: rows.join('\n'), outcome };
 }
 
+/// What the detector gives a head turned as far as each head AU at E turns ours: the AU's render,
+/// the neutral head seen from the same angle (renders/poses/CODE.png for yaw and pitch; the
+/// baseline's rolled neutral for roll) and photographs of people rolled as far (the baseline).
+function headPoseSection(results, dataDir, auRows, baselineFile) {
+  const poses = headPoses(dataDir);
+  if (poses.length === 0) return '';
+  const baseline = baselineFile ? readJson(baselineFile) : null;
+  const atRoll = (roll) => {
+    const k = baseline ? baseline.angles.indexOf(roll) : -1;
+    if (k < 0) return null;
+    const scores = baseline.photos.map((p) => p.scores[k]);
+    return { neutral: baseline.neutral.scores[k], median: median(scores), good: scores.filter((x) => x >= detectorGoal).length, count: scores.length };
+  };
+  const describe = (p) =>
+    [p.yaw && `${Math.abs(p.yaw)} degrees of yaw`, p.pitch && `${Math.abs(p.pitch)} degrees of pitch`, p.roll && `${Math.abs(p.roll)} degrees of roll`]
+      .filter(Boolean)
+      .join(', ');
+  const gaps = [];
+  const rows = poses.map((p) => {
+    const au = auRows.find(({ au: a }) => a.code === p.code);
+    let neutral = '-';
+    const gap = (score) => au && gaps.push(score - au.result.score);
+    let photos = '- (a photograph cannot be turned)';
+    if (p.roll && !p.yaw && !p.pitch) {
+      const r = atRoll(p.roll);
+      if (r) {
+        neutral = `${fixed(r.neutral)} (the front render rolled ${p.roll})`;
+        gap(r.neutral);
+        photos = `median ${fixed(r.median)}; ${r.good} of ${r.count} at ${detectorGoal} or more`;
+      }
+    } else if (!p.roll) {
+      const key = path.join('poses', `${p.code}.png`);
+      const result = results.get(key);
+      if (result) {
+        neutral = `${fixed(result.score)} (--yaw ${p.cameraYaw} --pitch ${p.cameraPitch})`;
+        gap(result.score);
+      }
+    }
+    return `| ${p.code} | ${p.name} | ${describe(p)} | ${au ? fixed(au.result.score) : '-'} | ${neutral} | ${photos} |`;
+  });
+  const upright = atRoll(0);
+  const uprightNote = upright
+    ? `Upright, the same photographs score a median of ${fixed(upright.median)}, ${upright.good} of ${upright.count} ` +
+      `at ${detectorGoal} or more, and the neutral render ${fixed(upright.neutral)}.`
+    : 'The photograph baseline was not measured (no --baseline).';
+  const below = gaps.filter((g) => g > 0);
+  const gapNote =
+    gaps.length === 0
+      ? ''
+      : below.length === 0
+        ? 'Each head AU at E scores at least as well as the still head seen from the same angle.'
+        : `${below.length} of ${gaps.length} head AUs at E score below the still head seen from the same ` +
+          `angle, by ${fixed(Math.min(...below))} to ${fixed(Math.max(...below))}: that part is not the angle's. ` +
+          `The two differ in the light (it keeps its place beside the camera, so a turning face turns ` +
+          `under it) and in the neck, which twists.`;
+  return `
+## A turned head: what the detector allows
+
+The head AUs at E turn the head ${[...new Set(poses.map((p) => Math.abs(p.yaw || p.pitch || p.roll)))].join(', ')} degrees,
+as far as people turn deliberately. The face detector was trained on photographs, most of them upright and
+near frontal, so a turned face scores lower whoever it belongs to. Beside each AU: the neutral head
+seen from the angle the AU turns it to, and faces in photographs of people (face-api.js's demo
+pictures, ${baseline ? baseline.photos.length : 0} faces, \`tools/fidelity/photo_baseline.mjs\`) cut to the renders' framing,
+turned upright and rolled as far. ${uprightNote} ${gapNote}
+
+| AU | name | pose at E | AU at E | neutral, same view | photographs, same roll |
+|---|---|---|---|---|---|
+${rows.join('\n')}
+`;
+}
+
 function writeMarkdown(options) {
   const output = need(options, 'output');
   const dataDir = need(options, 'data-dir');
@@ -279,6 +376,8 @@ function writeMarkdown(options) {
         `on the views' own renders only.`
       : '';
 
+  const poseSection = headPoseSection(results, dataDir, auRows, options.baseline);
+
   const text = `# Expression fidelity: what a model of real faces reads in the face
 
 Issue #11's measurement. Each basic expression and the neutral face are rendered at
@@ -327,7 +426,7 @@ ${auRows
     return `| ${au.code} | ${au.name} | ${fixed(result.score)} |${mirror} ${reading(result)} |`;
   })
   .join('\n')}
-`;
+${poseSection}`;
   fs.writeFileSync(output, text);
   console.log(summary);
 }

@@ -82,9 +82,29 @@ for view in front three-quarter; do
     done
 done
 
+# The neutral head seen from the angle each head AU at E turns it to (yaw and pitch; the rolls are
+# the photograph baseline's), into renders/poses/CODE.png.
+mkdir -p "$renders/poses"
+"$binary" render --size "$size" -o "$renders/poses/neutral.png" >"$renders/poses.log" 2>&1 ||
+    die "render of the neutral head failed: $(tail -n 5 "$renders/poses.log")"
+rolls=()
+while read -r code camera_yaw camera_pitch roll; do
+    if [ "$roll" = 0 ]; then
+        "$binary" render --size "$size" --yaw "$camera_yaw" --pitch "$camera_pitch" -o "$renders/poses/$code.png" \
+            >"$renders/poses.log" 2>&1 || die "render of the neutral head for AU $code failed: $(tail -n 5 "$renders/poses.log")"
+    else
+        rolls+=("$roll")
+    fi
+done <"$work/head_poses.txt"
+
 echo "fidelity: classifying $(find "$renders" -name '[0-9]*.png' | wc -l) images"
 find "$renders" -name '[0-9]*.png' | sort | xargs node "$tools/classify.mjs" --min-confidence "$min_confidence" --mirror \
     >"$work/classified.jsonl" || die "the classifier failed on the renders in $renders"
+
+# What the detector gives photographs of people at the renders' framing, upright and rolled as far
+# as the head-tilt AUs roll our head.
+node "$tools/photo_baseline.mjs" --neutral "$renders/poses/neutral.png" --rolls "$(IFS=,; echo "${rolls[*]}")" \
+    -o "$work/photo_baseline.json" || die "the photograph baseline failed"
 
 # The contact sheet: each view's expressions labelled with what the classifier read.
 node "$tools/report.mjs" labels --classified "$work/classified.jsonl" --renders "$renders" \
@@ -108,5 +128,5 @@ cat >"$work/meta.json" <<EOF
  "face_api": "$(node -p "require('$FIDELITY_MODULES/@vladmandic/face-api/package.json').version")"}
 EOF
 node "$tools/report.mjs" markdown --classified "$work/classified.jsonl" --renders "$renders" \
-    --data-dir "$data_dir" --meta "$work/meta.json" -o docs/fidelity.md
+    --data-dir "$data_dir" --meta "$work/meta.json" --baseline "$work/photo_baseline.json" -o docs/fidelity.md
 echo "fidelity: wrote docs/fidelity.md and docs/images/fidelity_contact_sheet.png"
