@@ -313,6 +313,12 @@ add_test(NAME "app: play --reconnect plays on after the server restarts"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_restart_play.sh ${FACSIMILE_EXE}
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt)
 
+# make fidelity's stimulus step (tools/fidelity/report.mjs) over the shipped data.
+add_test(NAME "tools: make fidelity renders every calibrated AU and sees each head AU's pose from the right side"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fidelity_stimuli.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties("tools: make fidelity renders every calibrated AU and sees each head AU's pose from the right side"
+                     PROPERTIES SKIP_RETURN_CODE 77)
+
 # The libFuzzer harnesses, replayed over their seed corpora and past findings (tests/fuzz).
 add_subdirectory(fuzz)
 
