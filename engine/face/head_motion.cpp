@@ -113,8 +113,12 @@ HeadMotionWeights computeHeadMotionWeights(const Rig& rig, const Mesh& mesh) {
         const std::string where = "eye_motion." + eye.part;
         const auto part = mesh.partIndex(eye.part);
         if (!part) throw RigError(where + ": the mesh has no part '" + eye.part + "'");
-        const auto lid_part = mesh.partIndex(motion.lid_part);
-        if (!lid_part) throw RigError(where + ": the mesh has no part '" + motion.lid_part + "'");
+        std::vector<bool> lid_part(mesh.parts.size(), false);
+        for (const std::string& name : motion.lid_parts) {
+            const auto index = mesh.partIndex(name);
+            if (!index) throw RigError(where + ": the mesh has no part '" + name + "'");
+            lid_part[*index] = true;
+        }
         EyeWeights out;
         glm::vec3 low(std::numeric_limits<float>::max()), high(-std::numeric_limits<float>::max());
         for (std::uint32_t v = 0; v < count; ++v) {
@@ -143,7 +147,7 @@ HeadMotionWeights computeHeadMotionWeights(const Rig& rig, const Mesh& mesh) {
         out.slit = slit;
         const float half_width = 0.5f * std::abs(outer.x - inner.x);
         for (std::uint32_t v = 0; v < count; ++v) {
-            if (mesh.vertex_part[v] != *lid_part) continue;
+            if (!lid_part[mesh.vertex_part[v]]) continue;
             const glm::vec3& p = mesh.positions[v];
             if (p.z <= out.centre.z) continue;  // lids lie in front of the eyeball's centre
             const float lateral =

@@ -153,6 +153,19 @@ class FieldReader {
         return out;
     }
 
+    /// A non-empty array of mesh part names.
+    std::vector<std::string> partNames(const std::string& field) const {
+        const json& parts = get(field);
+        if (!parts.is_array() || parts.empty())
+            fail(field, "must be a non-empty array of part names");
+        std::vector<std::string> out;
+        for (const json& part : parts) {
+            if (!part.is_string()) fail(field, "must be a non-empty array of part names");
+            out.push_back(part.get<std::string>());
+        }
+        return out;
+    }
+
     const std::string& path() const { return path_; }
     const std::string& origin() const { return origin_; }
 
@@ -208,16 +221,7 @@ Channel parseChannel(const json& object, const std::string& origin, std::size_t 
     c.max_value = *asFloat(range[1]);
     if (!(c.min_value < c.max_value)) named.fail("range", "min must be less than max");
     if (c.min_value > 0 || c.max_value < 0) named.fail("range", "must contain 0 (the rest pose)");
-    if (named.has("parts")) {
-        const json& parts = named.get("parts");
-        if (!parts.is_array() || parts.empty())
-            named.fail("parts", "must be a non-empty array of part names");
-        c.parts.clear();
-        for (const auto& p : parts) {
-            if (!p.is_string()) named.fail("parts", "must be a non-empty array of part names");
-            c.parts.push_back(p.get<std::string>());
-        }
-    }
+    if (named.has("parts")) c.parts = named.partNames("parts");
     std::string mask = named.textOr("mask", "none");
     if (mask == "upper") {
         c.mask = MouthMask::Upper;
@@ -419,7 +423,8 @@ EyeMotion parseEyeMotion(const json& object, const std::string& origin) {
         e.lower_lid = eye.text("lower_lid");
         m.eyes.push_back(std::move(e));
     }
-    m.lid_part = r.textOr("lid_part", "skin");
+    m.lid_parts =
+        r.has("lid_parts") ? r.partNames("lid_parts") : std::vector{r.textOr("lid_part", "skin")};
     auto fraction = [&](const std::string& field, float fallback) {
         const float value = r.numberOr(field, fallback);
         if (!(value >= 0.0f && value <= 1.0f)) r.fail(field, "must be within 0..1");
@@ -853,8 +858,10 @@ void Rig::validateAgainst(const Mesh& mesh) const {
         if (!mesh.partIndex(eye.part))
             throw RigError("eye_motion.eyes: the mesh has no part '" + eye.part + "'");
     }
-    if (!eye_motion_.eyes.empty() && !mesh.partIndex(eye_motion_.lid_part))
-        throw RigError("eye_motion.lid_part: the mesh has no part '" + eye_motion_.lid_part + "'");
+    for (const std::string& part : eye_motion_.lid_parts) {
+        if (!eye_motion_.eyes.empty() && !mesh.partIndex(part))
+            throw RigError("eye_motion.lid_parts: the mesh has no part '" + part + "'");
+    }
     for (const auto& c : channels_) {
         for (const auto& part : c.parts) {
             if (!mesh.partIndex(part)) {

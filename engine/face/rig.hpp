@@ -49,11 +49,11 @@ struct SphincterMuscle {
     glm::vec3 normal{0, 0, 1};      ///< unit, out of the face
     float semi_major{};             ///< lx
     float semi_minor{};             ///< ly
-    float depth{};        ///< vertices further than this from the ellipse plane are ignored
-    float strength{};     ///< mouth: fraction of the way to the centre at activation 1
-    float push{};         ///< mouth: forward push in cm at activation 1
-    float upper_reach{};  ///< eye: cm the upper side travels at activation 1 (negative opens)
-    float lower_reach{};  ///< eye: cm the lower side travels at activation 1
+    float depth{};            ///< vertices further than this from the ellipse plane are ignored
+    float strength{};         ///< mouth: fraction of the way to the centre at activation 1
+    float push{};             ///< mouth: forward push in cm at activation 1
+    float upper_reach{};      ///< eye: cm the upper side travels at activation 1 (negative opens)
+    float lower_reach{};      ///< eye: cm the lower side travels at activation 1
     bool curved_slit{false};  ///< eye: the slit runs through slit_start and slit_end
     glm::vec3 slit_start{};   ///< eye: one end of the slit (a canthus)
     glm::vec3 slit_end{};     ///< eye: the other end
@@ -90,7 +90,7 @@ struct JawRotation {
     std::vector<float> mouth_line_x;  ///< ascending |x| samples of the closed mouth line
     std::vector<float> mouth_line_y;
     std::vector<int> follow_vertices;  ///< always weight 1 (the lower lip's inner three rings)
-    std::vector<int> anchor_vertices;           ///< always weight 0 (upper inner lip, corners)
+    std::vector<int> anchor_vertices;  ///< always weight 0 (upper inner lip, corners)
     std::map<std::string, float> part_weights;  ///< fixed weight for a whole mesh part
 };
 
@@ -177,7 +177,9 @@ struct EyeOfMotion {
 /// lower lid follows like the upper, so a closed eye looking down never crosses its lids.
 struct EyeMotion {
     std::vector<EyeOfMotion> eyes;
-    std::string lid_part{"skin"};
+    /// The parts whose vertices in front of each eye slide with its lids: the skin, and the
+    /// lining of the sockets behind the lid margins ("lid_parts"; a rig may give one "lid_part").
+    std::vector<std::string> lid_parts{"skin"};
     float upper_lid_follow{0.85f};
     float lower_lid_follow{0.35f};
     float lid_reach_above{1.5f};  ///< cm above the slit where the lid's following has faded out

@@ -16,8 +16,10 @@
 namespace facsimile::render {
 namespace {
 
-// The mesh parts (face.obj groups) inside the mouth: shaded by their vertex colours alone.
-constexpr const char* kMouthInteriorParts[] = {"mouth_cavity", "tongue"};
+// The mesh parts (face.obj groups) inside the mouth and lining the eye sockets: shaded by their
+// vertex colours alone.
+constexpr const char* kInteriorParts[] = {"mouth_cavity", "tongue", "eye_socket_left",
+                                          "eye_socket_right"};
 
 constexpr const char* kFaceVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
@@ -379,7 +381,7 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
             if (mesh.vertex_part[v] == *part && textured[v] == 0.0f) material[v] = code;
     };
     for (const auto& eye : model.rig.eyeMotion().eyes) markPart(eye.part, -1.0f);
-    for (const char* inside : kMouthInteriorParts) {
+    for (const char* inside : kInteriorParts) {
         const auto part = mesh.partIndex(inside);
         if (!part) continue;
         float brightest = 0.0f;

@@ -190,4 +190,75 @@ TEST_CASE("head and eye channels and their rig sections are checked field by fie
             "r"),
         doctest::Contains("eye_motion.lower_lid_follow: must not exceed upper_lid_follow"),
         face::RigError);
+    const std::string eyes =
+        R"("eyes": [{"part": "eye_left", "inner_corner": "a", "outer_corner": "b", "upper_lid": "c", "lower_lid": "d"}])";
+    CHECK_THROWS_WITH_AS(
+        face::Rig::parse(headRigWith(turn, R"(, "eye_motion": {)" + eyes + R"(, "lid_parts": []})"),
+                         "r"),
+        doctest::Contains("eye_motion.lid_parts: must be a non-empty array of part names"),
+        face::RigError);
+    CHECK_THROWS_WITH_AS(
+        face::Rig::parse(
+            headRigWith(turn, R"(, "eye_motion": {)" + eyes + R"(, "lid_parts": ["skin", 3]})"),
+            "r"),
+        doctest::Contains("eye_motion.lid_parts: must be a non-empty array of part names"),
+        face::RigError);
+    // One part by the older name, several by the list.
+    CHECK(face::Rig::parse(
+              headRigWith(
+                  turn, R"(, "eye_motion": {)" + eyes +
+                            R"(, "lid_part": "lids", "lid_reach_above": 1, "lid_reach_below": 1})"),
+              "r")
+              .eyeMotion()
+              .lid_parts == std::vector<std::string>{"lids"});
+    CHECK(
+        face::Rig::parse(
+            headRigWith(
+                turn,
+                R"(, "eye_motion": {)" + eyes +
+                    R"(, "lid_parts": ["skin", "lining"], "lid_reach_above": 1, "lid_reach_below": 1})"),
+            "r")
+            .eyeMotion()
+            .lid_parts == std::vector<std::string>{"skin", "lining"});
+}
+
+TEST_CASE("the sockets' linings slide with the lids they hang from") {
+    // Each lining's rim is its lid margin; the ring just behind it must go where the margin goes,
+    // whether a muscle moves the lid (AU 5) or the lid follows the eye (AU 63, 64), or the lining
+    // would be drawn across the eye.
+    const auto& mesh = test::shippedFace().mesh;
+    for (const char* name : {"eye_socket_left", "eye_socket_right"}) {
+        CAPTURE(name);
+        const auto part = mesh.partIndex(name);
+        REQUIRE(part);
+        // The lining's vertices that share a triangle with a margin vertex, paired with it.
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+        for (const glm::uvec3& t : mesh.triangles) {
+            for (auto [a, b] : {std::pair{t.x, t.y}, {t.y, t.z}, {t.z, t.x}}) {
+                if (mesh.vertex_part[a] == *part &&
+                    mesh.parts[mesh.vertex_part[b]].name == "skin" &&
+                    glm::distance(mesh.positions[a], mesh.positions[b]) < 0.06f)
+                    pairs.emplace_back(a, b);
+            }
+        }
+        REQUIRE(pairs.size() >= 16);
+        for (const char* channel : {"Left_Levator_Palpebrae", "Eyes_Up", "Eyes_Down"}) {
+            CAPTURE(channel);
+            const test::Pose pose =
+                test::deformed({{channel, 1.0f},
+                                {"Right_Levator_Palpebrae",
+                                 std::string(channel) == "Left_Levator_Palpebrae" ? 1.0f : 0.0f}});
+            float worst = 0.0f, moved = 0.0f;
+            for (auto [lining, margin] : pairs) {
+                const glm::vec3 margin_moved = pose.positions[margin] - mesh.positions[margin];
+                const glm::vec3 lining_moved = pose.positions[lining] - mesh.positions[lining];
+                worst = std::max(worst, glm::distance(margin_moved, lining_moved));
+                moved = std::max(moved, glm::length(margin_moved));
+            }
+            INFO("the margin moves up to " << moved * 10 << " mm; the ring behind it strays "
+                                           << worst * 10 << " mm from it");
+            CHECK(moved > 0.2f);
+            CHECK(worst < 0.05f);
+        }
+    }
 }

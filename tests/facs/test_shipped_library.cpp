@@ -119,7 +119,9 @@ std::optional<glm::vec3> skinPointUnder(const Shape& shape, float x, float y) {
     const auto skin = static_cast<std::uint8_t>(*mesh.partIndex("skin"));
     const std::vector<glm::vec3>& rest = mesh.positions;
     for (const glm::uvec3& t : mesh.triangles) {
-        if (mesh.vertex_part[t.x] != skin) continue;
+        if (mesh.vertex_part[t.x] != skin || mesh.vertex_part[t.y] != skin ||
+            mesh.vertex_part[t.z] != skin)
+            continue;
         if (glm::cross(rest[t.y] - rest[t.x], rest[t.z] - rest[t.x]).z <= 0.0f) continue;
         const glm::vec2 a(rest[t.x]), b(rest[t.y]), c(rest[t.z]);
         const float det = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
@@ -252,7 +254,8 @@ int foldedSkinTriangles(const Shape& shape) {
         });
     };
     return foldedTriangles(shape, [&](const glm::uvec3& t) {
-        return mesh.vertex_part[t.x] == skin && !nearCorner(t.x) && !nearCorner(t.y) &&
+        return mesh.vertex_part[t.x] == skin && mesh.vertex_part[t.y] == skin &&
+               mesh.vertex_part[t.z] == skin && !nearCorner(t.x) && !nearCorner(t.y) &&
                !nearCorner(t.z);
     });
 }
@@ -383,8 +386,8 @@ TEST_CASE("1+4 and 1+2+4 raise the brow heads and draw them together") {
         }
         const float medial = std::abs(rest.at(inner.c_str()).x) -
                              std::abs(fear_brow.at(inner.c_str()).x),
-                    medial_4 = std::abs(rest.at(inner.c_str()).x) -
-                               std::abs(lowered.at(inner.c_str()).x);
+                    medial_4 =
+                        std::abs(rest.at(inner.c_str()).x) - std::abs(lowered.at(inner.c_str()).x);
         CHECK(medial < medial_4);
         CHECK(std::abs(browRise(fear_brow, rest, inner.c_str()) -
                        browRise(fear_brow, rest, middle.c_str())) < 0.2f);
@@ -657,7 +660,10 @@ std::vector<std::uint32_t> upperLidMargin(const char* side) {
     const auto skin = static_cast<std::uint8_t>(*mesh.partIndex("skin"));
     std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
     for (const glm::uvec3& t : mesh.triangles) {
-        if (mesh.vertex_part[t.x] != skin) continue;
+        // The skin's own triangles: the sockets' linings share the margin's vertices too.
+        if (mesh.vertex_part[t.x] != skin || mesh.vertex_part[t.y] != skin ||
+            mesh.vertex_part[t.z] != skin)
+            continue;
         for (auto [a, b] : {std::pair{t.x, t.y}, {t.y, t.z}, {t.z, t.x}})
             ++edges[{std::min(a, b), std::max(a, b)}];
     }

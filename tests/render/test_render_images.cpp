@@ -162,3 +162,60 @@ TEST_CASE("the inside of an open mouth shows no glassy streak of the key light's
         CHECK(greyish < pixels / 100);
     }
 }
+
+TEST_CASE("no look into an eye reaches through the head to the backdrop") {
+    // The lid margins lie 4 to 8 mm in front of the eyeballs, and back faces are culled, so a look
+    // past a ball's edge went through the head: a wedge of backdrop at each inner corner, a wide
+    // one in three-quarter view. The sockets' linings close it, and follow the lids.
+    const auto& model = shippedFace();
+    render::OffscreenRenderer renderer(model);
+    constexpr int kSize = 640;
+    render::RenderOptions green;
+    green.background_top = green.background_bottom = glm::vec3(0.0f, 1.0f, 0.0f);
+    struct Pose {
+        const char* label;
+        std::vector<std::pair<const char*, float>> channels;
+    };
+    const Pose poses[] = {
+        {"rest", {}},
+        {"AU 5 at E", {{"Left_Levator_Palpebrae", 1.0f}, {"Right_Levator_Palpebrae", 1.0f}}},
+        {"eyes up", {{"Eyes_Up", 1.0f}}},
+        {"eyes to the left", {{"Eyes_Left", 1.0f}}}};
+    for (const Pose& pose : poses) {
+        std::vector<float> activations(model.rig.channelCount(), 0.0f);
+        for (const auto& [channel, value] : pose.channels)
+            activations[*model.rig.channelIndex(channel)] = value;
+        std::vector<glm::vec3> positions, normals;
+        model.deform(activations, positions, normals);
+        for (auto view : {render::ViewPreset::Front, render::ViewPreset::ThreeQuarter}) {
+            auto camera = render::OrbitCamera::preset(view);
+            camera.zoom(0.4f);  // the face fills the image
+            const render::Image image = renderer.render(activations, camera, green, kSize, kSize);
+            int backdrop = 0, pixels = 0;
+            for (const char* side : {"left", "right"}) {
+                // The box round the eye's corners and lids, drawn as the camera sees them.
+                glm::ivec2 low(kSize), high(0);
+                for (const char* part :
+                     {"eye_inner_corner_", "eye_outer_corner_", "upper_eyelid_", "lower_eyelid_"}) {
+                    const auto v =
+                        static_cast<std::size_t>(model.rig.landmark(std::string(part) + side));
+                    const glm::ivec2 at = project(camera, positions[v], kSize, kSize);
+                    low = glm::min(low, at);
+                    high = glm::max(high, at);
+                }
+                for (int y = std::max(0, low.y); y <= std::min(kSize - 1, high.y); ++y) {
+                    for (int x = std::max(0, low.x); x <= std::min(kSize - 1, high.x); ++x) {
+                        const auto* p = &image.rgba[(static_cast<std::size_t>(y) * kSize + x) * 4];
+                        ++pixels;
+                        if (p[1] > 200 && p[0] < 60 && p[2] < 60) ++backdrop;
+                    }
+                }
+            }
+            INFO(std::string(pose.label)
+                 << ", view " << static_cast<int>(view) << ": " << backdrop << " of " << pixels
+                 << " pixels round the eyes are backdrop");
+            CHECK(pixels > 2000);
+            CHECK(backdrop == 0);
+        }
+    }
+}
