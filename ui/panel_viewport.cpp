@@ -176,11 +176,11 @@ void ViewportPanel::draw(SuiteState& state) {
     }
     ImGui::SetCursorScreenPos(ImVec2(origin.x + 8, origin.y + 6));
     // The camera as `render` and `play --frames` take it, so a view found here renders in batch.
-    const float zoom = render::OrbitCamera{}.distance / state.camera.distance;
     ImGui::TextDisabled(
         "--yaw %.0f --pitch %.0f --zoom %.2g    drag to orbit, wheel to zoom, "
         "double-click to reset",
-        wholeDegrees(state.camera.yaw_degrees), wholeDegrees(state.camera.pitch_degrees), zoom);
+        wholeDegrees(state.camera.yaw_degrees), wholeDegrees(state.camera.pitch_degrees),
+        state.camera.zoomFactor());
 }
 
 }  // namespace facsimile::ui

@@ -858,9 +858,11 @@ void Rig::validateAgainst(const Mesh& mesh) const {
         if (!mesh.partIndex(eye.part))
             throw RigError("eye_motion.eyes: the mesh has no part '" + eye.part + "'");
     }
-    for (const std::string& part : eye_motion_.lid_parts) {
-        if (!eye_motion_.eyes.empty() && !mesh.partIndex(part))
-            throw RigError("eye_motion.lid_parts: the mesh has no part '" + part + "'");
+    if (!eye_motion_.eyes.empty()) {
+        for (const std::string& part : eye_motion_.lid_parts) {
+            if (!mesh.partIndex(part))
+                throw RigError("eye_motion.lid_parts: the mesh has no part '" + part + "'");
+        }
     }
     for (const auto& c : channels_) {
         for (const auto& part : c.parts) {

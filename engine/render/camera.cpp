@@ -41,6 +41,8 @@ void OrbitCamera::zoom(float factor) {
     distance = std::clamp(distance * factor, portrait / 4.0f, portrait * 2.0f);
 }
 
+float OrbitCamera::zoomFactor() const { return OrbitCamera{}.distance / distance; }
+
 glm::vec3 OrbitCamera::eye() const {
     float yaw = glm::radians(yaw_degrees);
     float pitch = glm::radians(pitch_degrees);

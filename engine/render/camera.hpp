@@ -25,6 +25,8 @@ struct OrbitCamera {
     static OrbitCamera preset(ViewPreset view);
     void orbit(float d_yaw, float d_pitch);
     void zoom(float factor);  ///< distance *= factor, within a quarter to twice the portrait's
+    /// How much closer than the portrait framing: `render --zoom`'s value (1 at the portrait).
+    float zoomFactor() const;
 
     glm::vec3 eye() const;
     glm::mat4 view() const;

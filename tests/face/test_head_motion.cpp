@@ -242,12 +242,13 @@ TEST_CASE("the sockets' linings slide with the lids they hang from") {
             }
         }
         REQUIRE(pairs.size() >= 16);
-        for (const char* channel : {"Left_Levator_Palpebrae", "Eyes_Up", "Eyes_Down"}) {
-            CAPTURE(channel);
-            const test::Pose pose =
-                test::deformed({{channel, 1.0f},
-                                {"Right_Levator_Palpebrae",
-                                 std::string(channel) == "Left_Levator_Palpebrae" ? 1.0f : 0.0f}});
+        const std::vector<std::pair<std::string, float>> poses[] = {
+            {{"Left_Levator_Palpebrae", 1.0f}, {"Right_Levator_Palpebrae", 1.0f}},
+            {{"Eyes_Up", 1.0f}},
+            {{"Eyes_Down", 1.0f}}};
+        for (const auto& channels : poses) {
+            CAPTURE(channels.front().first);
+            const test::Pose pose = test::deformed(channels);
             float worst = 0.0f, moved = 0.0f;
             for (auto [lining, margin] : pairs) {
                 const glm::vec3 margin_moved = pose.positions[margin] - mesh.positions[margin];

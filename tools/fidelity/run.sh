@@ -74,6 +74,7 @@ render_batch "$work/single_aus.txt" "$renders/aus" --size "$size" --view front
 # round each view (its pitch kept), into renders/VIEW@OFFSET; the report counts the views that
 # read as the expression.
 nearby_offsets=(-4 -2 2 4)
+# The views' own yaws (engine/render/camera.cpp; tests/render_angles.sh holds three-quarter to 35).
 declare -A view_yaw=([front]=0 [three-quarter]=35)
 for view in front three-quarter; do
     for offset in "${nearby_offsets[@]}"; do
