@@ -191,10 +191,13 @@ function verdict(result, expected) {
   return reasons.length === 0 ? 'PASS' : `FAIL (${reasons.join(', ')})`;
 }
 
-// The view's own render and those turned by each offset (renders/VIEW@OFFSET): how many read as
-// the expression, and the range of the detector's score over them.
+// The view's own render and those moved by each [yaw, pitch] offset (renders/VIEW@YAW,PITCH): how
+// many read as the expression, and the range of the detector's score over them.
 function nearbyViews(results, view, e, i, offsets) {
-  const all = [lookup(results, view, e.name, i), ...offsets.map((o) => lookup(results, `${view}@${o}`, e.name, i))];
+  const all = [
+    lookup(results, view, e.name, i),
+    ...offsets.map(([yaw, pitch]) => lookup(results, `${view}@${yaw},${pitch}`, e.name, i)),
+  ];
   const expected = expectedLabel[e.name];
   const reads = all.filter((r) => r.detected && r.top === expected).length;
   const scores = all.map((r) => r.score);
@@ -209,7 +212,14 @@ function expressionTable(results, expressions, view, offsets) {
       `${nearbyColumn ? ' nearby views |' : ''} result |`,
     `|---|---|---|---|---|---|${mirrorColumn ? '---|' : ''}${nearbyColumn ? '---|' : ''}---|`,
   ];
-  const outcome = { readsAsItself: 0, neutralReadsNeutral: false, scores: [], nearbyReads: 0, nearbyCount: 0 };
+  const outcome = {
+    readsAsItself: 0,
+    neutralReadsNeutral: false,
+    scores: [],
+    nearbyReads: 0,
+    nearbyCount: 0,
+    holding: [], // expressions that read as themselves in more than half of the nearby views
+  };
   expressions.forEach((e, i) => {
     const result = lookup(results, view, e.name, i);
     const expected = expectedLabel[e.name];
@@ -221,6 +231,7 @@ function expressionTable(results, expressions, view, offsets) {
       if (e.name !== 'neutral') {
         outcome.nearbyReads += n.reads;
         outcome.nearbyCount += n.count;
+        if (2 * n.reads > n.count) outcome.holding.push(e.name);
       }
     }
     rows.push(
@@ -316,7 +327,7 @@ function writeMarkdown(options) {
   const expressions = basicExpressions(dataDir);
   const aus = calibratedAus(dataDir);
 
-  const offsets = meta.nearby_yaw_offsets ?? [];
+  const offsets = meta.nearby_offsets ?? [];
   const front = expressionTable(results, expressions, 'front', offsets);
   const threeQuarter = expressionTable(results, expressions, 'three-quarter', offsets);
   const expressionScores = [...front.outcome.scores, ...threeQuarter.outcome.scores];
@@ -364,16 +375,24 @@ function writeMarkdown(options) {
     : '';
   const mirrorColumn = mirrored.length > 0;
   const signed = (o) => (o > 0 ? `+${o}` : `${o}`);
+  const yaws = [...new Set(offsets.map(([yaw]) => yaw))].sort((a, b) => a - b);
+  const pitches = [...new Set(offsets.map(([, pitch]) => pitch))].sort((a, b) => a - b);
+  const missing = (view) =>
+    expressions.filter((e) => e.name !== 'neutral' && !view.outcome.holding.includes(e.name)).map((e) => e.name);
+  const holdingNote = (view) =>
+    `${view.outcome.holding.length} of ${basicCount}` + (missing(view).length ? ` (not ${missing(view).join(', ')})` : '');
   const nearbyNote =
     offsets.length > 0
-      ? `**How far a reading holds:** each expression was also rendered with the camera turned ` +
-        `${offsets.map(signed).join(', ')} degrees round its view (pitch kept), a change in where a ` +
-        `viewer stands that no one would call another expression. "nearby views" counts the ` +
-        `${offsets.length + 1} views (the view's own and the turned ones) that read as the expression, with ` +
-        `the range of the detector's score over them. Over the six expressions: front ` +
+      ? `**How far a reading holds:** each expression was also rendered with the camera moved round its ` +
+        `view, turned ${yaws.map(signed).join(', ')} degrees in yaw and ${pitches.map(signed).join(", ")} in pitch ` +
+        `(every pair but the view's own), a change in where a viewer stands that no one would call another ` +
+        `expression. "nearby views" counts the ${offsets.length + 1} views (the view's own and the moved ones) that ` +
+        `read as the expression, with the range of the detector's score over them. Over the six expressions: front ` +
         `${front.outcome.nearbyReads} of ${front.outcome.nearbyCount} read as themselves, three-quarter ` +
-        `${threeQuarter.outcome.nearbyReads} of ${threeQuarter.outcome.nearbyCount}. The goal is judged ` +
-        `on the views' own renders only.`
+        `${threeQuarter.outcome.nearbyReads} of ${threeQuarter.outcome.nearbyCount}. Read as themselves in more ` +
+        `than half of the nearby views: front ${holdingNote(front)}, three-quarter ${holdingNote(threeQuarter)}; a ` +
+        `reading held by fewer is a coin toss that the view's own render won or lost. The goal is judged on the ` +
+        `views' own renders only, as issue #11 states it.`
       : '';
 
   const poseSection = headPoseSection(results, dataDir, auRows, options.baseline);

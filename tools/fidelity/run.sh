@@ -70,16 +70,23 @@ for view in front three-quarter; do
     render_batch "$work/expressions.txt" "$renders/$view" --size "$size" --view "$view"
 done
 render_batch "$work/single_aus.txt" "$renders/aus" --size "$size" --view front
-# How far a reading holds: the expressions again with the camera turned a few degrees either way
-# round each view (its pitch kept), into renders/VIEW@OFFSET; the report counts the views that
-# read as the expression.
-nearby_offsets=(-4 -2 2 4)
-# The views' own yaws (engine/render/camera.cpp; tests/render_angles.sh holds three-quarter to 35).
+# How far a reading holds: the expressions again with the camera moved a little round each view,
+# turned -4 to +4 degrees and raised or lowered 2, into renders/VIEW@YAW,PITCH (offsets from the
+# view's own angles); the report counts the views that read as the expression.
+nearby_yaw_offsets=(-4 -2 0 2 4)
+nearby_pitch_offsets=(-2 0 2)
+# The views' own angles (engine/render/camera.cpp; tests/render_angles.sh holds three-quarter to 35, 6).
 declare -A view_yaw=([front]=0 [three-quarter]=35)
-for view in front three-quarter; do
-    for offset in "${nearby_offsets[@]}"; do
-        render_batch "$work/expressions.txt" "$renders/$view@$offset" --size "$size" --view "$view" \
-            --yaw $((view_yaw[$view] + offset))
+declare -A view_pitch=([front]=0 [three-quarter]=6)
+nearby_offsets=()
+for yaw_offset in "${nearby_yaw_offsets[@]}"; do
+    for pitch_offset in "${nearby_pitch_offsets[@]}"; do
+        [ "$yaw_offset" = 0 ] && [ "$pitch_offset" = 0 ] && continue
+        nearby_offsets+=("[$yaw_offset, $pitch_offset]")
+        for view in front three-quarter; do
+            render_batch "$work/expressions.txt" "$renders/$view@$yaw_offset,$pitch_offset" --size "$size" \
+                --view "$view" --yaw $((view_yaw[$view] + yaw_offset)) --pitch $((view_pitch[$view] + pitch_offset))
+        done
     done
 done
 
@@ -125,7 +132,7 @@ other_binary=false
 cat >"$work/meta.json" <<EOF
 {"date": "$(date -u '+%Y-%m-%d %H:%M UTC')", "commit": "$(git rev-parse --short HEAD)", "dirty": $dirty,
  "command": "make fidelity", "other_binary": $other_binary, "seconds": $seconds, "size": "$size",
- "min_confidence": $min_confidence, "nearby_yaw_offsets": [$(IFS=,; echo "${nearby_offsets[*]}")],
+ "min_confidence": $min_confidence, "nearby_offsets": [$(IFS=,; echo "${nearby_offsets[*]}")],
  "face_api": "$(node -p "require('$FIDELITY_MODULES/@vladmandic/face-api/package.json').version")"}
 EOF
 node "$tools/report.mjs" markdown --classified "$work/classified.jsonl" --renders "$renders" \
