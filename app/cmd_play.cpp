@@ -51,6 +51,7 @@ struct PlayArguments {
     std::string frames;
     std::string size = "640x480";
     CameraArguments camera;  ///< the view of --frames
+    bool occlusion = false;  ///< --frames drawn with ambient occlusion
     int fps = 60;
     bool verbose = false;
     std::string extensions;
@@ -223,6 +224,8 @@ void runPlay(PlayArguments& args) {
     // Parsed even without --frames, so a bad --size or view is reported before connecting.
     const ImageSize size = parseImageSize(args.size);
     const render::OrbitCamera camera = args.camera.camera();
+    render::RenderOptions frame_options;
+    frame_options.ambient_occlusion = args.occlusion;
 
     face::FaceModel model = face::FaceModel::loadDefault();
     stream::PlayerResources resources = loadResources(args, model);
@@ -342,9 +345,8 @@ void runPlay(PlayArguments& args) {
                     player->waitForChange(snapshot.version, std::chrono::milliseconds(100));
                 continue;
             }
-            render::Image image =
-                renderer->render(withIdle(frame.activations), camera, render::RenderOptions{},
-                                 size.width, size.height);
+            render::Image image = renderer->render(withIdle(frame.activations), camera,
+                                                   frame_options, size.width, size.height);
             char name[32];
             std::snprintf(name, sizeof name, "frame_%06zu.png", frame_index++);
             render::writePng(frames_dir / name, image);
@@ -436,6 +438,8 @@ void addPlayCommand(CLI::App& app) {
     command->add_option("--size", args->size, "frame size WIDTHxHEIGHT for --frames")
         ->capture_default_str();
     addCameraOptions(*command, args->camera, "--frames");
+    command->add_flag("--occlusion", args->occlusion,
+                      "--frames drawn with ambient occlusion (as render --occlusion)");
     command->add_option("--fps", args->fps, "update rate; with --frames the animation's frame rate")
         ->capture_default_str();
     command->add_flag("-v,--verbose", args->verbose, "print every packet as it arrives");

@@ -30,6 +30,7 @@ struct RenderArguments {
     std::string heat;
     bool wireframe = false;
     bool overlay = false;
+    bool occlusion = false;
     int columns = 4;
 };
 
@@ -90,6 +91,7 @@ class StimulusRenderer {
         mixer_ = parseMixerOption(args.mixer);
         options_.wireframe = args.wireframe;
         options_.muscle_overlay = args.overlay;
+        options_.ambient_occlusion = args.occlusion;
         if (!args.heat.empty()) {
             auto index = session_.face.rig.channelIndex(args.heat);
             if (!index) throw CommandError("--heat: there is no channel named '" + args.heat + "'");
@@ -209,6 +211,9 @@ void addRenderCommand(CLI::App& app) {
     command->add_flag("--overlay", args->overlay,
                       "draw the muscles: lines, ellipses, sheets and the jaw pivot");
     command->add_option("--heat", args->heat, "tint the face by one channel's influence");
+    command->add_flag("--occlusion", args->occlusion,
+                      "ambient occlusion: shade the hollows the head hides from the sky (sockets, "
+                      "nostrils, the lips' meeting line, under the jaw)");
     command->callback([args] { runRender(*args); });
 }
 

@@ -151,7 +151,7 @@ add_test(NAME "app: render refuses a bad size"
          COMMAND ${EXPECT_FAILURE} "--size '12by7'" ${FACSIMILE_EXE} render --size 12by7 -o x.png)
 add_test(NAME "app: render refuses a bad view"
          COMMAND ${EXPECT_FAILURE} "--view 'top'" ${FACSIMILE_EXE} render --view top -o x.png)
-add_test(NAME "app: render --yaw and --pitch replace the view's angles"
+add_test(NAME "app: render --yaw and --pitch replace the view's angles, --occlusion shades"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/render_angles.sh ${FACSIMILE_EXE})
 add_test(NAME "app: render refuses a yaw past half a turn"
          COMMAND ${EXPECT_FAILURE} "--yaw 190" ${FACSIMILE_EXE} render --yaw 190 -o x.png)
@@ -302,12 +302,12 @@ add_test(NAME "app: play refuses a negative silence timeout"
 add_test(NAME "app: play refuses a negative --reconnect"
          COMMAND ${EXPECT_FAILURE} "--reconnect -1 is outside 0..1000" ${FACSIMILE_EXE} play 9999
                  --reconnect -1)
-add_test(NAME "app: play --frames renders the stream from a turned, closer camera"
+add_test(NAME "app: play --frames renders the stream from a turned, closer camera, with occlusion"
          COMMAND ${CHECK_EXIT} ${CMAKE_CURRENT_SOURCE_DIR}/serve_and_play.sh ${FACSIMILE_EXE}
                  ${CMAKE_SOURCE_DIR}/data/stimuli/basic_expressions.txt --speed 20
                  --frames ${CMAKE_CURRENT_BINARY_DIR}/play-frames-turned --size 96x96 --fps 10
-                 --view three-quarter --yaw -30 --zoom 1.5)
-set_tests_properties("app: play --frames renders the stream from a turned, closer camera" PROPERTIES
+                 --view three-quarter --yaw -30 --zoom 1.5 --occlusion)
+set_tests_properties("app: play --frames renders the stream from a turned, closer camera, with occlusion" PROPERTIES
                      PASS_REGULAR_EXPRESSION "wrote [1-9][0-9]* frames \\(96x96, 10 fps\\)")
 add_test(NAME "app: play --reconnect plays on after the server restarts"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_restart_play.sh ${FACSIMILE_EXE}

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # render_angles.sh FACSIMILE: --yaw and --pitch replace the view's angles. Naming the
 # three-quarter view's own angles (35, 6) must give its image byte for byte; another yaw must not.
+# --occlusion shades the same view differently, and without it the image is the plain one.
 set -u
 exe=$1
 out=$(mktemp -d)
@@ -24,4 +25,9 @@ if cmp -s "$out/preset.png" "$out/turned.png"; then
   echo "--yaw 20 drew the same image as the three-quarter view's 35 degrees"
   exit 1
 fi
-echo "--yaw and --pitch replace the view's angles"
+render occluded.png --view three-quarter --occlusion
+if cmp -s "$out/preset.png" "$out/occluded.png"; then
+  echo "--occlusion drew the same image as the plain three-quarter view"
+  exit 1
+fi
+echo "--yaw and --pitch replace the view's angles; --occlusion shades the face"

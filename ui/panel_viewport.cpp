@@ -85,6 +85,12 @@ void ViewportPanel::drawToolbar(SuiteState& state) {
         ImGui::SetTooltip(
             "Tints the face by the selected muscle's influence (pick one in Muscles)");
     ImGui::SameLine();
+    ImGui::Checkbox("Occlusion", &options.ambient_occlusion);
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Ambient occlusion: shades the hollows the head hides from the sky (render "
+            "--occlusion)");
+    ImGui::SameLine();
     if (ImGui::Button("Capture...")) ImGui::OpenPopup("capture");
     if (ImGui::BeginPopup("capture")) {
         ImGui::TextUnformatted("Save the viewport as PNG");

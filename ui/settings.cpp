@@ -96,8 +96,10 @@ std::string settingsToJson(const Settings& s) {
     }
     j["window"] = {{"width", s.window_width}, {"height", s.window_height}};
     j["ui_scale"] = s.ui_scale;
-    j["render"] = {
-        {"wireframe", s.wireframe}, {"muscle_overlay", s.muscle_overlay}, {"heat_map", s.heat_map}};
+    j["render"] = {{"wireframe", s.wireframe},
+                   {"muscle_overlay", s.muscle_overlay},
+                   {"heat_map", s.heat_map},
+                   {"ambient_occlusion", s.ambient_occlusion}};
     j["symmetry_lock"] = s.symmetry_lock;
     j["recent_files"] = s.recent_files;
     const NetworkPreferences& n = s.network;
@@ -173,6 +175,7 @@ Settings settingsFromJson(const std::string& text) {
         readIf(*render, "wireframe", s.wireframe, "render.");
         readIf(*render, "muscle_overlay", s.muscle_overlay, "render.");
         readIf(*render, "heat_map", s.heat_map, "render.");
+        readIf(*render, "ambient_occlusion", s.ambient_occlusion, "render.");
     }
     readIf(j, "symmetry_lock", s.symmetry_lock, "");
     readIf(j, "recent_files", s.recent_files, "");

@@ -50,6 +50,7 @@ struct Settings {
     bool wireframe = false;
     bool muscle_overlay = false;
     bool heat_map = false;
+    bool ambient_occlusion = false;
     bool symmetry_lock = true;
     std::vector<std::string> recent_files;  ///< most recent first, at most kMaxRecent
     NetworkPreferences network;

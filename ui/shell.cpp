@@ -112,6 +112,7 @@ void Shell::applySettings(const Settings& settings) {
     state_.render_options.wireframe = settings.wireframe;
     state_.render_options.muscle_overlay = settings.muscle_overlay;
     state_.render_options.heat_map = settings.heat_map;
+    state_.render_options.ambient_occlusion = settings.ambient_occlusion;
     state_.symmetry_lock = settings.symmetry_lock;
 }
 
@@ -123,6 +124,7 @@ Settings Shell::captureSettings() const {
     s.wireframe = state_.render_options.wireframe;
     s.muscle_overlay = state_.render_options.muscle_overlay;
     s.heat_map = state_.render_options.heat_map;
+    s.ambient_occlusion = state_.render_options.ambient_occlusion;
     s.symmetry_lock = state_.symmetry_lock;
     if (hooks_.ui_scale) s.ui_scale = hooks_.ui_scale();
     return s;
@@ -300,6 +302,7 @@ void Shell::drawMenuBar() {
         ImGui::MenuItem("Wireframe", nullptr, &state_.render_options.wireframe);
         ImGui::MenuItem("Muscle overlay", nullptr, &state_.render_options.muscle_overlay);
         ImGui::MenuItem("Influence heat map", nullptr, &state_.render_options.heat_map);
+        ImGui::MenuItem("Ambient occlusion", nullptr, &state_.render_options.ambient_occlusion);
         if (ImGui::MenuItem("Reset camera", "F")) state_.camera = render::OrbitCamera{};
         if (hooks_.set_ui_scale && hooks_.ui_scale) {
             float scale = hooks_.ui_scale();

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "face/occlusion.hpp"
 #include "render/image_io.hpp"
 
 namespace facsimile::render {
@@ -28,6 +29,7 @@ layout(location = 2) in vec3 a_colour;
 layout(location = 3) in vec2 a_uv;
 layout(location = 4) in float a_heat;
 layout(location = 5) in float a_material;  // 1 textured skin, 0 vertex-coloured, -1 eyeball
+layout(location = 6) in float a_open;      // ambient occlusion: the share of the sky left open
 uniform mat4 u_view;
 uniform mat4 u_projection;
 out vec3 v_position;
@@ -36,8 +38,10 @@ out vec3 v_colour;
 out vec2 v_uv;
 out float v_heat;
 out float v_material;
+out float v_open;
 void main() {
     v_material = a_material;
+    v_open = a_open;
     vec4 view_position = u_view * vec4(a_position, 1.0);
     v_position = view_position.xyz;
     v_normal = mat3(u_view) * a_normal;
@@ -61,6 +65,8 @@ in vec3 v_colour;
 in vec2 v_uv;
 in float v_heat;
 in float v_material;
+in float v_open;
+uniform int u_occlusion;  // 1: shade by v_open; 0: every point open to the sky
 uniform sampler2D u_skin;
 uniform sampler2D u_wrinkles[2];
 uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
@@ -118,8 +124,13 @@ void main() {
     float rim = pow(1.0 - max(dot(n, view_dir), 0.0), 3.0) * max(dot(n, rim_dir) + 0.6, 0.0);
     vec3 half_dir = normalize(key_dir + view_dir);
     float specular = pow(max(dot(n, half_dir), 0.0), 40.0) * 0.12;
-    vec3 light = vec3(1.0, 0.96, 0.90) * key * 1.05 + vec3(0.55, 0.62, 0.75) * fill * 0.35 +
-                 vec3(0.25, 0.22, 0.22);
+    // What hides the sky from a point (v_open, worked out on the rest shape) hides the ambient
+    // light and the broad fill from it, and the key in part: a hollow's walls shade it from a
+    // soft light beside the camera too, so eye sockets, nostrils, the lips' meeting line and the
+    // fold under the jaw darken as they do in a photograph.
+    float open = u_occlusion == 1 ? v_open : 1.0;
+    vec3 light = vec3(1.0, 0.96, 0.90) * key * 1.05 * mix(1.0, open, 0.6) +
+                 (vec3(0.55, 0.62, 0.75) * fill * 0.35 + vec3(0.25, 0.22, 0.22)) * open;
     if (v_material < -1.5) {
         // Inside the mouth: the rim light is behind the head, and the key light reaches in as far
         // as the vertex colours say (their share of the part's brightest, carried as -2 - share).
@@ -316,7 +327,7 @@ struct FaceRenderer::Gl {
     GLuint face_program = 0, line_program = 0, background_program = 0;
     GLuint face_vao = 0, position_vbo = 0, normal_vbo = 0, colour_vbo = 0, uv_vbo = 0, heat_vbo = 0,
            ebo = 0;
-    GLuint material_vbo = 0;
+    GLuint material_vbo = 0, open_vbo = 0;
     GLuint line_vao = 0, line_vbo = 0;
     GLuint background_vao = 0;
     GLuint skin_texture = 0;
@@ -328,9 +339,9 @@ struct FaceRenderer::Gl {
         glDeleteProgram(face_program);
         glDeleteProgram(line_program);
         glDeleteProgram(background_program);
-        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo, uv_vbo,
-                            heat_vbo,     ebo,        line_vbo,   material_vbo};
-        glDeleteBuffers(8, buffers);
+        GLuint buffers[] = {position_vbo, normal_vbo, colour_vbo,   uv_vbo,  heat_vbo,
+                            ebo,          line_vbo,   material_vbo, open_vbo};
+        glDeleteBuffers(9, buffers);
         GLuint arrays[] = {face_vao, line_vao, background_vao};
         glDeleteVertexArrays(3, arrays);
         glDeleteTextures(1, &skin_texture);
@@ -413,6 +424,17 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
     attribute(g.uv_vbo, 3, 2, uvs.data(), n * sizeof(glm::vec2), GL_STATIC_DRAW);
     attribute(g.material_vbo, 5, 1, material.data(), n * sizeof(float), GL_STATIC_DRAW);
     attribute(g.heat_vbo, 4, 1, no_heat.data(), n * sizeof(float), GL_DYNAMIC_DRAW);
+    // Ambient occlusion of the skin, lips, head and hair, worked out on the rest shape the first
+    // time a draw asks for it (see ensureOcclusion) and carried with the vertices. The eyeballs
+    // turn in their sockets, and the inside of the mouth, the teeth and the sockets' linings are
+    // hidden at rest, so a rest value would not follow them: they keep their own shading.
+    for (std::size_t v = 0; v < n; ++v) {
+        const bool teeth = mesh.parts[mesh.vertex_part[v]].name.starts_with("teeth");
+        if (material[v] >= 0.0f && !teeth)
+            occlusion_receivers_.push_back(static_cast<std::uint32_t>(v));
+    }
+    const std::vector<float> all_open(n, 1.0f);
+    attribute(g.open_vbo, 6, 1, all_open.data(), n * sizeof(float), GL_STATIC_DRAW);
     glGenBuffers(1, &g.ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER,
@@ -462,9 +484,22 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
     }
     wrinkle_weights_.assign(2 * model.rig.wrinkles().layers.size(), 0.0f);
 
-    std::vector<glm::vec3> normals(n);
-    face::computeNormals(mesh.positions, mesh.triangles, normals);
-    setPose(mesh.positions, normals);
+    std::vector<glm::vec3> rest_normals(n);
+    face::computeNormals(mesh.positions, mesh.triangles, rest_normals);
+    setPose(mesh.positions, rest_normals);
+}
+
+void FaceRenderer::ensureOcclusion() {
+    if (occlusion_ready_) return;
+    const auto& mesh = model_.mesh;
+    std::vector<glm::vec3> rest_normals(mesh.vertexCount());
+    face::computeNormals(mesh.positions, mesh.triangles, rest_normals);
+    const std::vector<float> open =
+        face::ambientOcclusion(mesh.positions, rest_normals, mesh.triangles, occlusion_receivers_);
+    glBindBuffer(GL_ARRAY_BUFFER, gl_->open_vbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(open.size() * sizeof(float)),
+                    open.data());
+    occlusion_ready_ = true;
 }
 
 FaceRenderer::~FaceRenderer() = default;
@@ -557,6 +592,9 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
                        glm::value_ptr(projection));
     glUniform1i(glGetUniformLocation(g.face_program, "u_heat_map"), heat_channel >= 0 ? 1 : 0);
     glUniform1i(glGetUniformLocation(g.face_program, "u_flat_colour"), 0);
+    if (options.ambient_occlusion) ensureOcclusion();
+    glUniform1i(glGetUniformLocation(g.face_program, "u_occlusion"),
+                options.ambient_occlusion ? 1 : 0);
     glUniform1i(glGetUniformLocation(g.face_program, "u_skin"), 0);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, g.skin_texture);

@@ -1,10 +1,12 @@
 #pragma once
 // Draws the face with smooth shading from per-frame normals, a skin material and three lights,
-// plus optional overlays: wireframe, the rig's muscles, and an influence heat map.
+// plus optional ambient occlusion and overlays: wireframe, the rig's muscles, and an influence
+// heat map.
 //
 // Needs a current OpenGL 3.3 core context for its whole life; owns its GL objects. Call
 // setPose() whenever the deformed positions change, then draw() into a bound target.
 
+#include <cstdint>
 #include <filesystem>
 #include <glm/vec3.hpp>
 #include <memory>
@@ -19,7 +21,11 @@ namespace facsimile::render {
 struct RenderOptions {
     bool wireframe = false;
     bool muscle_overlay = false;
-    bool heat_map = false;      ///< tint by the selected channel's influence
+    bool heat_map = false;  ///< tint by the selected channel's influence
+    /// Shade hollows by how much of the sky the head hides from them (ambient occlusion of the
+    /// rest shape): sockets, nostrils, the lips' meeting line and the fold under the jaw darken.
+    /// Worked out the first time it is drawn (a few hundred milliseconds), then free.
+    bool ambient_occlusion = false;
     int selected_channel = -1;  ///< rig index; highlighted in the overlay, used by the heat map
     glm::vec3 background_top{0.23f, 0.25f, 0.29f};
     glm::vec3 background_bottom{0.09f, 0.10f, 0.12f};
@@ -52,7 +58,11 @@ class FaceRenderer {
     std::unique_ptr<Gl> gl_;
     int heat_channel_ = -2;
     std::vector<glm::vec3> positions_;
-    std::vector<float> wrinkle_weights_;  ///< left, right per rig wrinkle layer
+    std::vector<float> wrinkle_weights_;              ///< left, right per rig wrinkle layer
+    std::vector<std::uint32_t> occlusion_receivers_;  ///< vertices that take ambient occlusion
+    bool occlusion_ready_ = false;                    ///< their values are in the GL buffer
+
+    void ensureOcclusion();
 };
 
 }  // namespace facsimile::render

@@ -3,7 +3,8 @@
 // loop (DeformJob::runReference), on the shipped mesh and on the mesh subdivided once (4x the
 // triangles) and twice (16x), the rig's influence precomputed again on each. After the runs the
 // program prints reference / precomputed per mesh. `facsimile bench --only deform` measures the
-// same with its own timer.
+// same with its own timer. Also: the ambient occlusion the renderer works out once, on its first
+// draw with `ambient_occlusion` on, for the shipped head's vertices.
 
 #include <cstdio>
 #include <map>
@@ -13,6 +14,7 @@
 #include "bench/measurements.hpp"
 #include "bench_main.hpp"
 #include "face/face_model.hpp"
+#include "face/occlusion.hpp"
 
 namespace {
 
@@ -46,6 +48,21 @@ void deformFrame(benchmark::State& state, int levels, bool reference) {
     state.counters["channels"] = static_cast<double>(model.rig.channelCount());
 }
 
+void ambientOcclusion(benchmark::State& state) {
+    const face::Mesh& mesh = faceAt(0).mesh;
+    std::vector<glm::vec3> normals(mesh.vertexCount());
+    face::computeNormals(mesh.positions, mesh.triangles, normals);
+    std::vector<std::uint32_t> every_vertex(mesh.vertexCount());
+    for (std::uint32_t v = 0; v < every_vertex.size(); ++v) every_vertex[v] = v;
+    for (auto _ : state) {
+        std::vector<float> open =
+            face::ambientOcclusion(mesh.positions, normals, mesh.triangles, every_vertex);
+        benchmark::DoNotOptimize(open.data());
+    }
+    state.counters["vertices"] = static_cast<double>(mesh.vertexCount());
+    state.counters["rays"] = static_cast<double>(face::OcclusionSettings{}.rays);
+}
+
 /// Keeps each run's time per iteration so that the ratios can be printed at the end.
 class RatioReporter : public benchmark::ConsoleReporter {
   public:
@@ -71,6 +88,8 @@ void registerBenchmarks(bool) {
                 ->Unit(benchmark::kMicrosecond);
         }
     }
+    benchmark::RegisterBenchmark("ambient_occlusion/shipped", ambientOcclusion)
+        ->Unit(benchmark::kMillisecond);
 }
 
 void afterBenchmarks() {

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <glm/gtc/matrix_transform.hpp>
 #include <utility>
@@ -217,5 +218,47 @@ TEST_CASE("no look into an eye reaches through the head to the backdrop") {
             CHECK(pixels > 2000);
             CHECK(backdrop == 0);
         }
+    }
+}
+
+TEST_CASE("ambient occlusion darkens the hollows, leaves the open face, and is off by default") {
+    const auto& model = shippedFace();
+    render::OffscreenRenderer renderer(model);
+    constexpr int kSize = 480;
+    const std::vector<float> neutral(model.rig.channelCount(), 0.0f);
+    auto camera = render::OrbitCamera::preset(render::ViewPreset::Front);
+    camera.zoom(0.5f);
+    render::RenderOptions occluded;
+    occluded.ambient_occlusion = true;
+    const render::Image plain = renderer.render(neutral, camera, {}, kSize, kSize);
+    const render::Image shaded = renderer.render(neutral, camera, occluded, kSize, kSize);
+    // Turned off again, the picture is the plain one: the option is the only difference.
+    CHECK(renderer.render(neutral, camera, {}, kSize, kSize).rgba == plain.rgba);
+    // Mean brightness in a small square round a landmark.
+    const auto brightness = [&](const render::Image& image, const char* landmark) {
+        const glm::ivec2 at = project(
+            camera, model.mesh.positions[static_cast<std::size_t>(model.rig.landmark(landmark))],
+            kSize, kSize);
+        double sum = 0.0;
+        int count = 0;
+        for (int y = at.y - 2; y <= at.y + 2; ++y) {
+            for (int x = at.x - 2; x <= at.x + 2; ++x) {
+                const auto* p = &image.rgba[(static_cast<std::size_t>(y) * kSize + x) * 4];
+                sum += p[0] + p[1] + p[2];
+                ++count;
+            }
+        }
+        return sum / count / 3.0;
+    };
+    // The lips' meeting line and the eyes' inner corners lie in the head's own shade (at 480
+    // pixels: 20 and 6 grey levels darker); the open cheeks and the nose's tip do not.
+    CHECK(brightness(shaded, "upper_inner_lip") < brightness(plain, "upper_inner_lip") - 10.0);
+    for (const char* hollow : {"eye_inner_corner_left", "eye_inner_corner_right"}) {
+        CAPTURE(hollow);
+        CHECK(brightness(shaded, hollow) < brightness(plain, hollow) - 3.0);
+    }
+    for (const char* open : {"cheek_left", "cheek_right", "nose_tip"}) {
+        CAPTURE(open);
+        CHECK(std::abs(brightness(shaded, open) - brightness(plain, open)) < 1.5);
     }
 }

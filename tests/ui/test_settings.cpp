@@ -19,6 +19,7 @@ TEST_CASE("settings survive a round trip") {
     s.window_height = 900;
     s.ui_scale = 1.5f;
     s.wireframe = true;
+    s.ambient_occlusion = true;
     s.symmetry_lock = false;
     s.addRecent("/a/library.json");
     s.addRecent("/b/library.json");
