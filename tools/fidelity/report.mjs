@@ -411,7 +411,7 @@ not judged). Regenerate with the command below.
 
 - Date: ${meta.date}
 - Commit: \`${meta.commit}\`${meta.dirty ? ' with uncommitted changes' : ''}
-- Command: \`${meta.command}\`${meta.other_binary ? ' (with FACSIMILE_BIN naming a binary built elsewhere)' : ''}
+- Command: \`${meta.command}\`${meta.other_binary ? ' (with FACSIMILE_BIN naming a binary built elsewhere)' : ''}${meta.render_args ? `\n- Render switches: \`${meta.render_args}\` (on every render; the default face is drawn without them)` : ''}
 - Time: ${meta.seconds} s (renders and classification, npm install excluded)
 
 **Goal** (issue #11): in the front view all six read as themselves and neutral as neutral; at

@@ -5,7 +5,8 @@
 #
 # Environment: BUILD_DIR (default build), FACSIMILE_BIN (default $BUILD_DIR/app/facsimile),
 # FACSIMILE_DATA_DIR (the data to measure; default this repo's data/, which the binary is made
-# to read too, so the report's lists of AUs and expressions are the ones rendered).
+# to read too, so the report's lists of AUs and expressions are the ones rendered),
+# FIDELITY_RENDER_ARGS (switches added to every render, e.g. --occlusion; the report names them).
 # Exits 0 when the measurement ran, whether or not the goal was met.
 set -euo pipefail
 
@@ -17,6 +18,7 @@ data_dir=$(realpath -m "${FACSIMILE_DATA_DIR:-$repo/data}")
 work=$build_dir/fidelity
 tools=$repo/tools/fidelity
 size=640x640
+read -r -a render_args <<<"${FIDELITY_RENDER_ARGS:-}"
 min_confidence=0.05
 
 die() {
@@ -62,7 +64,7 @@ node "$tools/report.mjs" stimuli --data-dir "$data_dir" --out-dir "$work"
 render_batch() { # STIMULI OUT_DIR ARGS...
     local stimuli=$1 out=$2
     shift 2
-    "$binary" render --batch "$stimuli" --out-dir "$out" "$@" >"$out.log" 2>&1 ||
+    "$binary" render --batch "$stimuli" --out-dir "$out" "$@" "${render_args[@]}" >"$out.log" 2>&1 ||
         die "render --batch $stimuli failed: $(tail -n 5 "$out.log")"
 }
 echo "fidelity: rendering with $binary"
@@ -93,12 +95,12 @@ done
 # The neutral head seen from the angle each head AU at E turns it to (yaw and pitch; the rolls are
 # the photograph baseline's), into renders/poses/CODE.png.
 mkdir -p "$renders/poses"
-"$binary" render --size "$size" -o "$renders/poses/neutral.png" >"$renders/poses.log" 2>&1 ||
+"$binary" render --size "$size" "${render_args[@]}" -o "$renders/poses/neutral.png" >"$renders/poses.log" 2>&1 ||
     die "render of the neutral head failed: $(tail -n 5 "$renders/poses.log")"
 rolls=()
 while read -r code camera_yaw camera_pitch roll; do
     if [ "$roll" = 0 ]; then
-        "$binary" render --size "$size" --yaw "$camera_yaw" --pitch "$camera_pitch" -o "$renders/poses/$code.png" \
+        "$binary" render --size "$size" --yaw "$camera_yaw" --pitch "$camera_pitch" "${render_args[@]}" -o "$renders/poses/$code.png" \
             >"$renders/poses.log" 2>&1 || die "render of the neutral head for AU $code failed: $(tail -n 5 "$renders/poses.log")"
     else
         rolls+=("$roll")
@@ -131,7 +133,7 @@ other_binary=false
 [ "$(realpath -m "$binary")" = "$build_dir/app/facsimile" ] || other_binary=true
 cat >"$work/meta.json" <<EOF
 {"date": "$(date -u '+%Y-%m-%d %H:%M UTC')", "commit": "$(git rev-parse --short HEAD)", "dirty": $dirty,
- "command": "make fidelity", "other_binary": $other_binary, "seconds": $seconds, "size": "$size",
+ "command": "$([ -n "${FIDELITY_RENDER_ARGS:-}" ] && printf 'FIDELITY_RENDER_ARGS=%q ' "$FIDELITY_RENDER_ARGS" || true)make fidelity", "render_args": "${FIDELITY_RENDER_ARGS:-}", "other_binary": $other_binary, "seconds": $seconds, "size": "$size",
  "min_confidence": $min_confidence, "nearby_offsets": [$(IFS=,; echo "${nearby_offsets[*]}")],
  "face_api": "$(node -p "require('$FIDELITY_MODULES/@vladmandic/face-api/package.json').version")"}
 EOF
