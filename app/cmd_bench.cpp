@@ -48,6 +48,7 @@ struct BenchArguments {
     int ack_every = 1;
     double coalesce_ms = 0.0;
     bool quick = false;
+    bool occlusion = false;  ///< render and suite: with ambient occlusion on
 };
 
 std::vector<std::string> splitList(const std::string& text) {
@@ -100,12 +101,15 @@ void benchDeform(const face::FaceModel& shipped, bool quick) {
     }
 }
 
-void benchRender(const face::FaceModel& shipped, const ImageSize& size, bool quick) {
+void benchRender(const face::FaceModel& shipped, const ImageSize& size, bool quick,
+                 bool occlusion) {
     section("the face alone, offscreen (OffscreenRenderer), " + std::to_string(size.width) + "x" +
-            std::to_string(size.height));
+            std::to_string(size.height) + (occlusion ? ", ambient occlusion on" : ""));
     try {
+        render::RenderOptions options;
+        options.ambient_occlusion = occlusion;
         const bench::RenderTiming t =
-            bench::timeFaceRendering(shipped, size.width, size.height, quick ? 3 : 200);
+            bench::timeFaceRendering(shipped, size.width, size.height, quick ? 3 : 200, options);
         std::printf("renderer: %s\n", t.renderer.c_str());
         std::printf("draw only (glFinish):      %8.1f fps  (%.2f ms a frame)\n", t.fps_draw_only,
                     1000.0 / t.fps_draw_only);
@@ -117,9 +121,10 @@ void benchRender(const face::FaceModel& shipped, const ImageSize& size, bool qui
     }
 }
 
-void benchSuite(const ImageSize& size, bool quick) {
+void benchSuite(const ImageSize& size, bool quick, bool occlusion) {
     section("the whole suite (facsimile --quit-after-frames N, window " +
-            std::to_string(size.width) + "x" + std::to_string(size.height) + ")");
+            std::to_string(size.width) + "x" + std::to_string(size.height) +
+            (occlusion ? ", ambient occlusion on" : "") + ")");
     std::error_code ec;
     const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
     if (ec) {
@@ -132,7 +137,8 @@ void benchSuite(const ImageSize& size, bool quick) {
         const std::vector<std::string> args =
             streaming ? std::vector<std::string>{"--stream"} : std::vector<std::string>{};
         const bench::SuiteTiming t =
-            bench::timeSuite(self, size.width, size.height, quick ? 2 : 30, quick ? 8 : 330, args);
+            bench::timeSuite(self, size.width, size.height, quick ? 2 : 30, quick ? 8 : 330, args,
+                             occlusion);
         const char* what = streaming ? "streaming, the face moving" : "the face still";
         if (!t.measured) {
             std::printf("%-28s skipped: %s\n", what, t.skipped.c_str());
@@ -358,9 +364,9 @@ void runBench(const BenchArguments& args) {
         if (parts.count("deform") || parts.count("render")) {
             const face::FaceModel shipped = face::FaceModel::loadDefault();
             if (parts.count("deform")) benchDeform(shipped, args.quick);
-            if (parts.count("render")) benchRender(shipped, size, args.quick);
+            if (parts.count("render")) benchRender(shipped, size, args.quick, args.occlusion);
         }
-        if (parts.count("suite")) benchSuite(size, args.quick);
+        if (parts.count("suite")) benchSuite(size, args.quick, args.occlusion);
         if (parts.count("latency") || parts.count("throughput")) {
             const stream::PlayerResources resources = bench::shippedPlayerResources();
             const stream::StreamSource* source = clip ? &*clip : nullptr;
@@ -431,6 +437,8 @@ void addBenchCommand(CLI::App& app) {
         ->capture_default_str();
     command->add_option("--size", args->size, "render size WIDTHxHEIGHT")->capture_default_str();
     command->add_flag("--quick", args->quick, "tiny runs: checks that everything works");
+    command->add_flag("--occlusion", args->occlusion,
+                      "render and suite: with ambient occlusion on (render --occlusion)");
     command->callback([args] { runBench(*args); });
 }
 

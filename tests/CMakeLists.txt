@@ -151,6 +151,10 @@ add_test(NAME "app: render refuses a bad size"
          COMMAND ${EXPECT_FAILURE} "--size '12by7'" ${FACSIMILE_EXE} render --size 12by7 -o x.png)
 add_test(NAME "app: render refuses a bad view"
          COMMAND ${EXPECT_FAILURE} "--view 'top'" ${FACSIMILE_EXE} render --view top -o x.png)
+add_test(NAME "app: bench --occlusion measures rendering and the suite with ambient occlusion on"
+         COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} bench --only render,suite --quick --occlusion)
+set_tests_properties("app: bench --occlusion measures rendering and the suite with ambient occlusion on"
+                     PROPERTIES PASS_REGULAR_EXPRESSION "1024x768, ambient occlusion on\nrenderer: [^\n]+\ndraw only \\(glFinish\\): +[0-9.]+ fps")
 add_test(NAME "app: render --yaw and --pitch replace the view's angles, --occlusion shades"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/render_angles.sh ${FACSIMILE_EXE})
 add_test(NAME "app: render refuses a yaw past half a turn"

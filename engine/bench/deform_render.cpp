@@ -67,11 +67,11 @@ DeformTiming timeDeformation(const face::FaceModel& model, int levels, double se
     return timing;
 }
 
-RenderTiming timeFaceRendering(const face::FaceModel& model, int width, int height, int frames) {
+RenderTiming timeFaceRendering(const face::FaceModel& model, int width, int height, int frames,
+                               const render::RenderOptions& options) {
     render::OffscreenRenderer renderer(model);
     const std::vector<float> activations = everyChannelActive(model.rig);
     const render::OrbitCamera camera = render::OrbitCamera::preset(render::ViewPreset::Front);
-    const render::RenderOptions options;
     frames = std::max(frames, 1);
     RenderTiming timing;
     timing.width = width;

@@ -21,6 +21,7 @@
 
 #include "bench/tcp_segments.hpp"
 #include "face/face_model.hpp"
+#include "render/face_renderer.hpp"
 #include "stream/encoding.hpp"
 #include "stream/nats_stream.hpp"
 #include "stream/player.hpp"
@@ -62,9 +63,11 @@ struct RenderTiming {
     std::string renderer;           ///< GL_RENDERER
 };
 
-/// Renders `frames` frames each way (every channel active, front view, default options) after a
-/// few warm-up frames. Throws render::ContextError when there is no OpenGL.
-RenderTiming timeFaceRendering(const face::FaceModel& model, int width, int height, int frames);
+/// Renders `frames` frames each way (every channel active, front view, `options`) after a few
+/// warm-up frames (which also pay for any once-only work an option needs, such as ambient
+/// occlusion). Throws render::ContextError when there is no OpenGL.
+RenderTiming timeFaceRendering(const face::FaceModel& model, int width, int height, int frames,
+                               const render::RenderOptions& options = {});
 
 struct SuiteTiming {
     bool measured{false};
@@ -80,11 +83,13 @@ struct SuiteTiming {
 /// face viewport) for N = frames_short and frames_long with a window of width x height (through a
 /// settings file in a temporary config folder), and takes the difference, so that start-up
 /// cancels out. `extra_args` are added to both runs (for example {"--stream"}: the local demo
-/// stream plays, so the face changes every frame). Needs $DISPLAY; otherwise returns
-/// measured = false with the reason.
+/// stream plays, so the face changes every frame). With `ambient_occlusion` the settings file
+/// turns the viewport's Occlusion on. Needs $DISPLAY; otherwise returns measured = false with
+/// the reason.
 SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int height,
                       int frames_short, int frames_long,
-                      const std::vector<std::string>& extra_args = {});
+                      const std::vector<std::string>& extra_args = {},
+                      bool ambient_occlusion = false);
 
 // ---- the stream on loopback -------------------------------------------------------------
 

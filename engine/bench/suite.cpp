@@ -65,7 +65,7 @@ double runTimed(const std::vector<std::string>& argv, const std::vector<std::str
 
 SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int height,
                       int frames_short, int frames_long,
-                      const std::vector<std::string>& extra_args) {
+                      const std::vector<std::string>& extra_args, bool ambient_occlusion) {
     SuiteTiming timing;
     timing.width = width;
     timing.height = height;
@@ -82,7 +82,8 @@ SuiteTiming timeSuite(const std::filesystem::path& executable, int width, int he
     {
         std::ofstream settings(config.path / "facsimile" / "settings.json");
         settings << "{\"format\": \"facsimile.settings\", \"version\": 1, \"window\": {\"width\": "
-                 << width << ", \"height\": " << height << "}}\n";
+                 << width << ", \"height\": " << height << "}"
+                 << (ambient_occlusion ? ", \"render\": {\"ambient_occlusion\": true}" : "") << "}\n";
         if (!settings)
             throw std::runtime_error("cannot write " + (config.path / "facsimile").string());
     }
