@@ -181,12 +181,13 @@ void ViewportPanel::draw(SuiteState& state) {
         }
     }
     ImGui::SetCursorScreenPos(ImVec2(origin.x + 8, origin.y + 6));
-    // The camera as `render` and `play --frames` take it, so a view found here renders in batch.
+    // The camera (and the shading switch) as `render` and `play --frames` take them, so a view
+    // found here renders in batch.
     ImGui::TextDisabled(
-        "--yaw %.0f --pitch %.0f --zoom %.2g    drag to orbit, wheel to zoom, "
+        "--yaw %.0f --pitch %.0f --zoom %.2g%s    drag to orbit, wheel to zoom, "
         "double-click to reset",
         wholeDegrees(state.camera.yaw_degrees), wholeDegrees(state.camera.pitch_degrees),
-        state.camera.zoomFactor());
+        state.camera.zoomFactor(), state.render_options.ambient_occlusion ? " --occlusion" : "");
 }
 
 }  // namespace facsimile::ui
