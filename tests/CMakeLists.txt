@@ -237,7 +237,9 @@ if(EXISTS ${FACSIMILE_SHARED_DIR}/fixtures/openface/facsvatar-demo-raw.csv)
   endforeach()
   add_test(NAME "app: bench --quick measures every figure"
            COMMAND ${CHECK_EXIT} ${FACSIMILE_EXE} bench --quick --clip ${OPENFACE_CLIP})
-  set_tests_properties("app: bench --quick measures every figure" PROPERTIES TIMEOUT 60
+  # Every section once, at smoke sizes: about 7 s, 35 s under ASan, where a run beside the heavier
+  # tests (ctest -j2) once went past 60 s in the fan-out, which plays the clip at its own rate.
+  set_tests_properties("app: bench --quick measures every figure" PROPERTIES TIMEOUT 180
                        ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config"
                        PASS_REGULAR_EXPRESSION "ratio.*shipped.*fps.*suite.*p50.*window.*kept up")
 endif()
