@@ -29,6 +29,7 @@ struct Node {
 };
 
 constexpr std::uint32_t kLeafSize = 4;
+constexpr std::size_t kStackSize = 128;
 
 class Hierarchy {
   public:
@@ -39,7 +40,7 @@ class Hierarchy {
         for (const glm::uvec3& t : triangles)
             centroids_.push_back((positions[t.x] + positions[t.y] + positions[t.z]) / 3.0f);
         nodes_.reserve(2 * triangles.size() / kLeafSize + 1);
-        if (!triangles.empty()) build(0, static_cast<std::uint32_t>(order_.size()));
+        if (!triangles.empty()) build(0, static_cast<std::uint32_t>(order_.size()), 1);
     }
 
     // Distance to the nearest triangle the ray meets within `reach`, or a negative value.
@@ -48,9 +49,8 @@ class Hierarchy {
         const glm::vec3 inverse = 1.0f / direction;
         float nearest = reach;
         bool hit = false;
-        // The tree is balanced (median splits), so its depth is about log2 of the leaves and the
-        // stack holds at most two entries a level.
-        std::array<std::uint32_t, 128> stack{};
+        // At most two entries a level (build keeps the tree within kStackSize / 2 levels).
+        std::array<std::uint32_t, kStackSize> stack{};
         std::size_t depth = 0;
         stack[depth++] = 0;
         while (depth > 0) {
@@ -79,7 +79,11 @@ class Hierarchy {
     }
 
   private:
-    std::uint32_t build(std::uint32_t first, std::uint32_t count) {
+    // `level` counts from 1 at the root. Median splits halve the triangles a level, so a tree
+    // deeper than the traversal stack holds (two entries a level) would need about 2^60 of them.
+    std::uint32_t build(std::uint32_t first, std::uint32_t count, std::size_t level) {
+        if (2 * level > kStackSize)
+            throw std::length_error("ambient occlusion: the mesh is too large");
         const auto index = static_cast<std::uint32_t>(nodes_.size());
         nodes_.emplace_back();
         Box box, centres;
@@ -106,8 +110,8 @@ class Hierarchy {
                                  return centroids_[a][axis] < centroids_[b][axis];
                              return a < b;
                          });
-        const std::uint32_t left = build(first, half);
-        const std::uint32_t right = build(first + half, count - half);
+        const std::uint32_t left = build(first, half, level + 1);
+        const std::uint32_t right = build(first + half, count - half, level + 1);
         nodes_[index].left = left;
         nodes_[index].right = right;
         return index;
