@@ -143,6 +143,8 @@ HeadMotionWeights computeHeadMotionWeights(const Rig& rig, const Mesh& mesh) {
         out.lower_margin = checked(eye.lower_lid);
         out.rest_aperture =
             meanOf(out.upper_margin, mesh.positions).y - meanOf(out.lower_margin, mesh.positions).y;
+        out.rest_gap = glm::distance(meanOf(out.upper_margin, mesh.positions),
+                                     meanOf(out.lower_margin, mesh.positions));
         const glm::vec3 slit = 0.5f * (inner + outer);
         out.slit = slit;
         const float half_width = 0.5f * std::abs(outer.x - inner.x);
@@ -167,6 +169,13 @@ HeadMotionWeights computeHeadMotionWeights(const Rig& rig, const Mesh& mesh) {
         weights.eyes.push_back(std::move(out));
     }
     return weights;
+}
+
+float lidClosure(const EyeWeights& eye, std::span<const glm::vec3> positions) {
+    if (eye.rest_gap <= 0.0f) return 0.0f;
+    const float gap =
+        glm::distance(meanOf(eye.upper_margin, positions), meanOf(eye.lower_margin, positions));
+    return std::clamp(1.0f - gap / eye.rest_gap, 0.0f, 1.0f);
 }
 
 void applyHeadPose(const Rig& rig, const HeadMotionWeights& weights, const HeadPose& pose,

@@ -46,6 +46,7 @@ struct EyeWeights {
     std::vector<Lid> lids;
     std::vector<int> upper_margin, lower_margin;  ///< landmark vertices: how open the eye is
     float rest_aperture{0};  ///< cm the upper margin lies above the lower at rest
+    float rest_gap{0};       ///< cm between the margins at rest (a distance, not a height)
 };
 
 /// Per-vertex weights of the head-on-neck chain and the eyes, from the rest mesh. Immutable.
@@ -58,6 +59,12 @@ struct HeadMotionWeights {
 /// Throws RigError when an eye part or landmark is missing from the mesh. Empty weights (no
 /// vertex moves) when the rig has no head_motion or eye_motion.
 HeadMotionWeights computeHeadMotionWeights(const Rig& rig, const Mesh& mesh);
+
+/// How far the lids of `eye` have closed in `positions` (a deformed pose, the head turned or not):
+/// 0 as open as at rest (or wider), 1 when the margins touch. It measures the distance between the
+/// margins, so a turned head does not change it; a shut eye stays a little short of 1, since the
+/// upper margin closes in front of the lower.
+float lidClosure(const EyeWeights& eye, std::span<const glm::vec3> positions);
 
 /// Turns the eyes and moves the lids with their pitch (on `positions`, already deformed by the
 /// muscles), then turns the head on the neck; leaves positions unchanged for a rest pose.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -12,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "face/head_motion.hpp"
 #include "face/occlusion.hpp"
 #include "render/image_io.hpp"
 
@@ -85,7 +87,8 @@ uniform vec3 u_key_dir;   // towards the key light, view space (it keeps its pla
 uniform int u_shadows;    // 1: the key light casts shadows (u_shadow_map)
 uniform sampler2DShadow u_shadow_map;
 uniform float u_shadow_softness;  // the penumbra's radius in shadow-map units
-uniform sampler2D u_skin;
+uniform sampler2D u_skin;         // colour; alpha is 1 - the opacity of a shut eye's lashes
+uniform vec2 u_shut_lashes;       // how far they show: (the subject's right half, left half)
 uniform sampler2D u_wrinkles[2];
 uniform vec4 u_wrinkle_left[2];   // weight of each layer on the subject's left half (u > 0.5)
 uniform vec4 u_wrinkle_right[2];
@@ -124,7 +127,12 @@ float keyVisibility() {
 void main() {
     if (u_flat_colour == 1) { frag_colour = vec4(u_colour, 1.0); return; }
     // Textured skin blends into vertex-coloured parts across the triangles that join them.
-    vec3 albedo = mix(v_colour, texture(u_skin, v_uv).rgb, clamp(v_material, 0.0, 1.0));
+    // A shut eye's upper lashes hang over its lower lid; open, they stand above the lid margin
+    // (painted in the colour). The lash colour is the texture script's (make_face_asset.py).
+    vec4 skin = texture(u_skin, v_uv);
+    float shut_lashes = (1.0 - skin.a) * (v_uv.x > 0.5 ? u_shut_lashes.y : u_shut_lashes.x);
+    vec3 skin_colour = mix(skin.rgb, vec3(0.16, 0.11, 0.09), shut_lashes);
+    vec3 albedo = mix(v_colour, skin_colour, clamp(v_material, 0.0, 1.0));
     albedo = pow(albedo, vec3(2.2));
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
@@ -182,6 +190,10 @@ void main() {
         specular = pow(max(dot(n, catch_half), 0.0), 900.0) * 1.5;
         rim = 0.0;
     }
+    // Lashes are matte hair: no sheen, and no rim where the lower lid turns up under a shut one.
+    float hair = shut_lashes * clamp(v_material, 0.0, 1.0);
+    specular *= 1.0 - hair;
+    rim *= 1.0 - hair;
     vec3 colour = albedo * light + vec3(specular) + vec3(0.35, 0.45, 0.6) * rim * 0.25;
     if (!gl_FrontFacing) colour *= 0.45;
     if (u_heat_map == 1 && v_heat > 0.001) colour = mix(colour, pow(heatRamp(v_heat), vec3(2.2)), 0.75 * sqrt(v_heat));
@@ -537,6 +549,12 @@ FaceRenderer::FaceRenderer(const face::FaceModel& model)
         if (g.wrinkle_count == 2) break;
     }
     wrinkle_weights_.assign(2 * model.rig.wrinkles().layers.size(), 0.0f);
+    const auto& eyes = model.influence.headMotion().eyes;
+    for (std::size_t e = 0; e < eyes.size(); ++e) {
+        if (eyes[e].upper_margin.empty()) continue;
+        const auto margin = static_cast<std::size_t>(eyes[e].upper_margin.front());
+        if (margin < mesh.uvs.size()) lash_eyes_.emplace_back(e, mesh.uvs[margin].x > 0.5f ? 1 : 0);
+    }
 
     std::vector<glm::vec3> rest_normals(n);
     face::computeNormals(mesh.positions, mesh.triangles, rest_normals);
@@ -633,6 +651,14 @@ void FaceRenderer::setPose(std::span<const glm::vec3> positions, std::span<const
         wrinkle_weights_ = model_.rig.wrinkleWeights(activations);
     }
     positions_.assign(positions.begin(), positions.end());
+    // The lashes of a shut eye show as its upper lid comes down to the lower: none while the lids
+    // are half open or more, all once the gap is a fifth of its rest width (a slit, a squint, a
+    // blink's closed frames).
+    shut_lashes_[0] = shut_lashes_[1] = 0.0f;
+    for (const auto& [eye, half] : lash_eyes_) {
+        const float closure = face::lidClosure(model_.influence.headMotion().eyes[eye], positions);
+        shut_lashes_[half] = glm::smoothstep(0.5f, 0.8f, closure);
+    }
     glm::vec3 low(std::numeric_limits<float>::max()), high(-std::numeric_limits<float>::max());
     for (const glm::vec3& p : positions) {
         low = glm::min(low, p);
@@ -733,6 +759,8 @@ void FaceRenderer::draw(const OrbitCamera& camera, const RenderOptions& options,
     glUniform1i(glGetUniformLocation(g.face_program, "u_occlusion"),
                 options.ambient_occlusion ? 1 : 0);
     glUniform1i(glGetUniformLocation(g.face_program, "u_skin"), 0);
+    glUniform2f(glGetUniformLocation(g.face_program, "u_shut_lashes"), shut_lashes_[0],
+                shut_lashes_[1]);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, g.skin_texture);
     // Layer i is component i % 4 of texture i / 4 (the rig names both; the shipped rig keeps

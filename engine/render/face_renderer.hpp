@@ -12,6 +12,7 @@
 #include <glm/vec3.hpp>
 #include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "face/face_model.hpp"
@@ -65,6 +66,11 @@ class FaceRenderer {
     std::vector<float> wrinkle_weights_;              ///< left, right per rig wrinkle layer
     std::vector<std::uint32_t> occlusion_receivers_;  ///< vertices that take ambient occlusion
     bool occlusion_ready_ = false;                    ///< their values are in the GL buffer
+
+    /// Each eye of the rig and the half of the skin texture its lids lie in (0 the subject's
+    /// right, u < 0.5; 1 the left), and how far its shut lids' lashes show this frame, per half.
+    std::vector<std::pair<std::size_t, int>> lash_eyes_;
+    float shut_lashes_[2] = {0.0f, 0.0f};
 
     glm::vec3 pose_centre_{0.0f};  ///< the posed mesh's bounding box: the shadow map's frame
     float pose_radius_ = 0.0f;

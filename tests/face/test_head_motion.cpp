@@ -106,6 +106,35 @@ TEST_CASE("closed lids looking down stay closed: the lower lid follows like the 
     }
 }
 
+TEST_CASE("how shut the lids are reads 0 open, near 1 shut, by eye, and a turned head keeps it") {
+    const auto& eyes = test::shippedFace().influence.headMotion().eyes;
+    REQUIRE(eyes.size() == 2);
+    const auto closure = [&](const test::Pose& pose) {
+        return std::pair(face::lidClosure(eyes[0], pose.positions),
+                         face::lidClosure(eyes[1], pose.positions));
+    };
+    const auto [open_a, open_b] = closure(test::deformed({}));
+    CHECK(open_a == doctest::Approx(0.0f));
+    CHECK(open_b == doctest::Approx(0.0f));
+    // Wide open (the upper lid raised) counts as open, not as less than open.
+    const auto [wide_a, wide_b] = closure(
+        test::deformed({{"Left_Levator_Palpebrae", 1.0f}, {"Right_Levator_Palpebrae", 1.0f}}));
+    CHECK(wide_a == 0.0f);
+    CHECK(wide_b == 0.0f);
+    // One eye shut: it reads shut (its margins a tenth of their rest gap apart or less), the other
+    // open; turned and tilted, the head gives the same readings.
+    const std::vector<std::pair<std::string, float>> wink = {{"Left_Orbicularis_Oculi", 1.0f}};
+    auto turned = wink;
+    turned.emplace_back("Head_Turn_Right", 1.0f);
+    turned.emplace_back("Head_Tilt_Left", 1.0f);
+    const auto [shut_a, shut_b] = closure(test::deformed(wink));
+    const auto [turned_a, turned_b] = closure(test::deformed(turned));
+    CHECK(std::max(shut_a, shut_b) > 0.8f);
+    CHECK(std::min(shut_a, shut_b) < 0.05f);
+    CHECK(turned_a == doctest::Approx(shut_a).epsilon(0.01));
+    CHECK(turned_b == doctest::Approx(shut_b).epsilon(0.01));
+}
+
 TEST_CASE("the head's pose sums its channels per axis, in degrees and cm") {
     const auto& rig = test::shippedFace().rig;
     const face::HeadPose pose =

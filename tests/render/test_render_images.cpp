@@ -35,12 +35,9 @@ glm::ivec2 project(const render::OrbitCamera& camera, glm::vec3 point, int width
 }
 
 // Mean brightness (0..255) of a 5x5 square `down_cm` below and `across_cm` to the subject's left
-// of a landmark, where `camera` shows it in `image`; the square must lie inside the image.
-double brightnessNear(const render::Image& image, const face::FaceModel& model,
-                      const render::OrbitCamera& camera, const char* landmark, float down_cm = 0.0f,
-                      float across_cm = 0.0f) {
-    const glm::vec3 point =
-        model.mesh.positions[static_cast<std::size_t>(model.rig.landmark(landmark))];
+// of `point`, where `camera` shows it in `image`; the square must lie inside the image.
+double brightnessAt(const render::Image& image, const render::OrbitCamera& camera, glm::vec3 point,
+                    float down_cm = 0.0f, float across_cm = 0.0f) {
     const glm::ivec2 at = project(camera, point, image.width, image.height);
     const glm::ivec2 below = project(camera, point - glm::vec3(0, 1, 0), image.width, image.height);
     const float pixels_per_cm = static_cast<float>(below.y - at.y);
@@ -60,6 +57,15 @@ double brightnessNear(const render::Image& image, const face::FaceModel& model,
         }
     }
     return sum / count / 3.0;
+}
+
+// The same, about a landmark of the rest face.
+double brightnessNear(const render::Image& image, const face::FaceModel& model,
+                      const render::OrbitCamera& camera, const char* landmark, float down_cm = 0.0f,
+                      float across_cm = 0.0f) {
+    return brightnessAt(
+        image, camera, model.mesh.positions[static_cast<std::size_t>(model.rig.landmark(landmark))],
+        down_cm, across_cm);
 }
 
 }  // namespace
@@ -308,4 +314,39 @@ TEST_CASE("the key light's shadows fall where the face hides the light, and are 
         CHECK(std::abs(brightness(shaded, open, 0.0f, 0.0f) - brightness(plain, open, 0.0f, 0.0f)) <
               1.5);
     }
+}
+
+TEST_CASE("a shut eye's lashes hang over its lower lid, and an open eye shows none there") {
+    const auto& model = shippedFace();
+    render::OffscreenRenderer renderer(model);
+    constexpr int kSize = 640;
+    // Close up in front, so a millimetre is a few pixels.
+    auto camera = render::OrbitCamera::preset(render::ViewPreset::Front);
+    camera.distance /= 3.0f;
+    // A wink: the left eye shut by its lid's orbicularis, the right one open.
+    std::vector<float> wink(model.rig.channelCount(), 0.0f);
+    const auto shut_channel = model.rig.channelIndex("Left_Orbicularis_Oculi");
+    REQUIRE(shut_channel);
+    wink[*shut_channel] = 1.0f;
+    std::vector<glm::vec3> positions, normals;
+    model.deform(wink, positions, normals);
+    const auto at = [&](const char* landmark) {
+        return positions[static_cast<std::size_t>(model.rig.landmark(landmark))];
+    };
+    // The shut eye's lids meet; the open one's keep their rest gap.
+    REQUIRE(glm::distance(at("upper_eyelid_left"), at("lower_eyelid_left")) < 0.2f);
+    REQUIRE(glm::distance(at("upper_eyelid_right"), at("lower_eyelid_right")) > 0.5f);
+    const render::Image image = renderer.render(wink, camera, {}, kSize, kSize);
+    // Just under each lower lid's margin, against the skin 4 mm lower: the shut eye's lashes are a
+    // dark line there, the open eye's lower lid is skin.
+    const double shut_lid = brightnessAt(image, camera, at("lower_eyelid_left"), 0.07f);
+    const double shut_skin = brightnessAt(image, camera, at("lower_eyelid_left"), 0.4f);
+    const double open_lid = brightnessAt(image, camera, at("lower_eyelid_right"), 0.07f);
+    const double open_skin = brightnessAt(image, camera, at("lower_eyelid_right"), 0.4f);
+    CAPTURE(shut_lid);
+    CAPTURE(shut_skin);
+    CAPTURE(open_lid);
+    CAPTURE(open_skin);
+    CHECK(shut_lid < shut_skin - 60.0);
+    CHECK(open_lid > open_skin - 25.0);
 }
