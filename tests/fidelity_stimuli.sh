@@ -16,6 +16,14 @@ expect() { # FILE LINE
 expect expressions.txt "fear = fear"
 expect single_aus.txt "AU27 = 27"
 expect single_aus.txt "AU55 = 55"
+# Each AU at the intensities below E too, in the order the report reads them.
+expect single_au_series.txt "AU27A = 27A"
+expect single_au_series.txt "AU27D = 27D"
+singles=$(grep -c '^AU' "$out/single_aus.txt")
+series=$(grep -c '^AU' "$out/single_au_series.txt")
+[ "$series" = $((4 * singles)) ] || { echo "single_au_series.txt has $series lines for $singles AUs"; fail=1; }
+[ "$(grep '^AU' "$out/single_au_series.txt" | head -4 | tr '\n' ' ')" = "AU1A = 1A AU1B = 1B AU1C = 1C AU1D = 1D " ] ||
+  { echo "single_au_series.txt does not start with AU 1 at A to D"; fail=1; }
 expect head_poses.txt "51 -40 0 0"
 expect head_poses.txt "52 40 0 0"
 expect head_poses.txt "53 0 -40 0"

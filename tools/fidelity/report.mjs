@@ -1,6 +1,6 @@
 #!/usr/bin/env node
 // The steps of make fidelity (tools/fidelity/run.sh) that are not rendering or classifying:
-//   stimuli  --data-dir D --out-dir W          W/expressions.txt and W/single_aus.txt for render --batch
+//   stimuli  --data-dir D --out-dir W          W/expressions.txt, W/single_aus.txt and W/single_au_series.txt for render --batch
 //   labels   --classified F --out-dir W        W/sheet_<view>.txt: the expressions labelled with what was read
 //   stack    --modules M -o OUT A.png B.png...  the contact sheets one under another
 //   markdown --classified F --data-dir D --renders R --meta META.json -o docs/fidelity.md
@@ -26,6 +26,8 @@ const expectedLabel = {
 };
 const views = ['front', 'three-quarter'];
 const detectorGoal = 0.8;
+// FACS intensities below E, at which every single AU is rendered as well (renders/au_series).
+const lowerIntensities = ['A', 'B', 'C', 'D'];
 
 function fail(message) {
   console.error(`${tool}: ${message}`);
@@ -116,6 +118,9 @@ function writeStimuli(options) {
   const aus = calibratedAus(dataDir).map((au) => `AU${au.code} = ${au.code}`);
   if (aus.length === 0) fail(`${path.join(dataDir, 'au_library.json')} calibrates no single AU`);
   fs.writeFileSync(path.join(outDir, 'single_aus.txt'), header + aus.join('\n') + '\n');
+  // The same AUs at the intensities below E, for how the detector's score follows an AU's size.
+  const series = calibratedAus(dataDir).flatMap((au) => lowerIntensities.map((i) => `AU${au.code}${i} = ${au.code}${i}`));
+  fs.writeFileSync(path.join(outDir, 'single_au_series.txt'), header + series.join('\n') + '\n');
   // CODE CAMERA_YAW CAMERA_PITCH ROLL for run.sh: the neutral head seen as each head AU at E
   // shows it, and the rolls the photograph baseline is read at.
   const poses = headPoses(dataDir).map((p) => `${p.code} ${p.cameraYaw} ${p.cameraPitch} ${p.roll}`);
@@ -333,12 +338,16 @@ function writeMarkdown(options) {
   const expressionScores = [...front.outcome.scores, ...threeQuarter.outcome.scores];
   const auRows = aus.map((au, i) => {
     const result = lookup(results, 'aus', `AU${au.code}`, i);
-    return { au, result };
+    const series = lowerIntensities.map((intensity, j) =>
+      lookup(results, 'au_series', `AU${au.code}${intensity}`, i * lowerIntensities.length + j),
+    );
+    return { au, result, series };
   });
   const lowest = (scores) => scores.reduce((a, b) => (b.score < a.score ? b : a));
   const lowestExpression = lowest(expressionScores);
   const lowestAu = lowest(auRows.map(({ au, result }) => ({ score: result.score, image: au.code })));
   const basicCount = expressions.length - 1;
+  const auShortfalls = auRows.filter(({ result }) => result.score < detectorGoal);
   const goalMet =
     front.outcome.readsAsItself === basicCount &&
     front.outcome.neutralReadsNeutral &&
@@ -351,6 +360,9 @@ function writeMarkdown(options) {
     `Three-quarter: ${threeQuarter.outcome.readsAsItself}/${basicCount} (goal ${basicCount - 1}/${basicCount}). ` +
     `Lowest detector score (goal ${detectorGoal}): ${fixed(lowestExpression.score)} over the expressions ` +
     `(${lowestExpression.image}), ${fixed(lowestAu.score)} over the single AUs (AU ${lowestAu.image}). ` +
+    (auShortfalls.length
+      ? `Single AUs under ${detectorGoal}: ${auShortfalls.map(({ au, result }) => `AU ${au.code} (${fixed(result.score)})`).join(', ')}. `
+      : '') +
     `Goal ${goalMet ? 'met' : 'not met'}.`;
   // How far the detector's score moves when the same render is flipped left-right (the same face
   // and light, the sides exchanged): a gap that size is the detector's, not the face's.
@@ -403,7 +415,7 @@ Issue #11's measurement. Each basic expression and the neutral face are rendered
 ${meta.size} in the front and three-quarter views and read by face-api.js
 (\`@vladmandic/face-api\` ${meta.face_api}, MIT; an SSD face detector, 68 landmarks and a 7-way
 expression net trained on photographs of people, never on this face). Every calibrated AU is
-rendered alone at E (front view). "reads as" is the classifier's top label and its probability;
+rendered alone at E, and at A to D (front view). "reads as" is the classifier's top label and its probability;
 "detector" is the face detector's score (photographs of people score above 0.9; detection
 threshold ${meta.min_confidence}, so a face it doubts is still read); "mirrored" is its score of the
 same render flipped left-right, which a detector indifferent to sides would score alike (shown,
@@ -437,12 +449,18 @@ ${threeQuarter.table}
 
 ## Single AUs at E (front view)
 
-| AU | name | detector |${mirrorColumn ? ' mirrored |' : ''} reads as |
-|---|---|---|${mirrorColumn ? '---|' : ''}---|
+"detector" and "reads as" are the AU at E. "detector at ${lowerIntensities.join(', ')}" is the detector's
+score of the same AU rendered at each lower intensity (front view too): how the score follows the
+size of the movement. For an AU that falls short at E it tells a face that looks wrong (low at every
+intensity) from a movement the detector scores lower the further it goes (high at A, falling
+towards E).
+
+| AU | name | detector |${mirrorColumn ? ' mirrored |' : ''} reads as | detector at ${lowerIntensities.join(', ')} |
+|---|---|---|${mirrorColumn ? '---|' : ''}---|---|
 ${auRows
-  .map(({ au, result }) => {
+  .map(({ au, result, series }) => {
     const mirror = mirrorColumn ? ` ${result.mirror_score === undefined ? '-' : fixed(result.mirror_score)} |` : '';
-    return `| ${au.code} | ${au.name} | ${fixed(result.score)} |${mirror} ${reading(result)} |`;
+    return `| ${au.code} | ${au.name} | ${fixed(result.score)} |${mirror} ${reading(result)} | ${series.map((r) => fixed(r.score)).join(', ')} |`;
   })
   .join('\n')}
 ${poseSection}`;

@@ -72,6 +72,7 @@ for view in front three-quarter; do
     render_batch "$work/expressions.txt" "$renders/$view" --size "$size" --view "$view"
 done
 render_batch "$work/single_aus.txt" "$renders/aus" --size "$size" --view front
+render_batch "$work/single_au_series.txt" "$renders/au_series" --size "$size" --view front
 # How far a reading holds: the expressions again with the camera moved a little round each view,
 # turned -4 to +4 degrees and raised or lowered 2, into renders/VIEW@YAW,PITCH (offsets from the
 # view's own angles); the report counts the views that read as the expression.
