@@ -790,3 +790,63 @@ TEST_CASE("head and eye AUs compose with every shipped expression, and the rules
     CHECK(both.muscles.at("Head_Turn_Left") == doctest::Approx(0.6));
     CHECK(both.muscles.at("Head_Turn_Right") == 0.0f);
 }
+
+namespace {
+
+// How far the skin round an eye stays outside its eyeball in `shape`, in cm (negative: the lid has
+// gone into the ball, so the ball shows through it). Each skin triangle within 2.5 cm of the ball
+// is sampled at its corners, edge midpoints and centre: a flat triangle over a ball can dip into
+// it between corners that lie outside. The eyeballs turn about their centres, so a ball keeps its
+// centre and radius whichever way it looks.
+float lidClearance(const Shape& shape, const char* eye_part) {
+    const auto& mesh = shipped().model.mesh;
+    const auto eye = mesh.partIndex(eye_part);
+    const auto skin = mesh.partIndex("skin");
+    REQUIRE(eye);
+    REQUIRE(skin);
+    glm::vec3 low(1e9f), high(-1e9f);
+    for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
+        if (mesh.vertex_part[v] != *eye) continue;
+        low = glm::min(low, mesh.positions[v]);
+        high = glm::max(high, mesh.positions[v]);
+    }
+    const glm::vec3 centre = 0.5f * (low + high);
+    const float radius = 0.5f * (high.x - low.x);
+    float clearance = 1e9f;
+    for (const glm::uvec3& t : mesh.triangles) {
+        if (mesh.vertex_part[t.x] != *skin || mesh.vertex_part[t.y] != *skin ||
+            mesh.vertex_part[t.z] != *skin)
+            continue;
+        const glm::vec3 a = shape.positions[t.x], b = shape.positions[t.y],
+                        c = shape.positions[t.z];
+        if (glm::distance(a, centre) > radius + 2.5f) continue;
+        for (const glm::vec3& p :
+             {a, b, c, 0.5f * (a + b), 0.5f * (b + c), 0.5f * (c + a), (a + b + c) / 3.0f})
+            clearance = std::min(clearance, glm::distance(p, centre) - radius);
+    }
+    return clearance;
+}
+
+}  // namespace
+
+TEST_CASE("no lid goes into an eyeball, shut, wide or squinting, with the eyes turned any way") {
+    const auto& rules = shippedRules();
+    std::vector<std::string> shapes;
+    for (int au = 1; au <= 64; ++au) {
+        if (au >= 51 && au <= 58) continue;  // the head turns rigidly, eyes and lids with it
+        if (shipped().library.find(au)) shapes.push_back(std::to_string(au) + "E");
+    }
+    for (const char* lids : {"43E", "45E", "42E", "44E", "5E", "7E", "6E+12E", "41E"})
+        for (const char* look : {"61E", "62E", "63E", "64E"})
+            shapes.push_back(std::string(lids) + "+" + look);
+    for (const auto& name : shippedExpressions().names()) shapes.push_back(name);
+    for (const std::string& text : shapes) {
+        const Shape shape = shapeOf(shippedExpressions().resolve(text), &rules);
+        for (const char* eye : {"eye_left", "eye_right"}) {
+            const float clearance = lidClearance(shape, eye);
+            INFO(text << ", " << std::string(eye) << ": the skin stays " << 10.0f * clearance
+                      << " mm outside the ball");
+            CHECK(clearance > 0.0f);
+        }
+    }
+}
