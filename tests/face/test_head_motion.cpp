@@ -121,7 +121,7 @@ TEST_CASE("how shut the lids are reads 0 open, near 1 shut, by eye, and a turned
         test::deformed({{"Left_Levator_Palpebrae", 1.0f}, {"Right_Levator_Palpebrae", 1.0f}}));
     CHECK(wide_a == 0.0f);
     CHECK(wide_b == 0.0f);
-    // One eye shut: it reads shut (its margins a tenth of their rest gap apart or less), the other
+    // One eye shut: it reads shut (its margins under a fifth of their rest gap apart), the other
     // open; turned and tilted, the head gives the same readings.
     const std::vector<std::pair<std::string, float>> wink = {{"Left_Orbicularis_Oculi", 1.0f}};
     auto turned = wink;

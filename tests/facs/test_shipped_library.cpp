@@ -12,6 +12,7 @@
 #include <string>
 
 #include "face/face_model.hpp"
+#include "face/head_motion.hpp"
 #include "facs/blender.hpp"
 #include "facs/evaluate.hpp"
 #include "facs/expressions.hpp"
@@ -798,20 +799,13 @@ namespace {
 // is sampled at its corners, edge midpoints and centre: a flat triangle over a ball can dip into
 // it between corners that lie outside. The eyeballs turn about their centres, so a ball keeps its
 // centre and radius whichever way it looks.
-float lidClearance(const Shape& shape, const char* eye_part) {
+float lidClearance(const Shape& shape, const face::EyeWeights& eye) {
     const auto& mesh = shipped().model.mesh;
-    const auto eye = mesh.partIndex(eye_part);
     const auto skin = mesh.partIndex("skin");
-    REQUIRE(eye);
     REQUIRE(skin);
-    glm::vec3 low(1e9f), high(-1e9f);
-    for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
-        if (mesh.vertex_part[v] != *eye) continue;
-        low = glm::min(low, mesh.positions[v]);
-        high = glm::max(high, mesh.positions[v]);
-    }
-    const glm::vec3 centre = 0.5f * (low + high);
-    const float radius = 0.5f * (high.x - low.x);
+    float radius = 0.0f;
+    for (std::uint32_t v : eye.eyeball)
+        radius = std::max(radius, glm::distance(mesh.positions[v], eye.centre));
     float clearance = 1e9f;
     for (const glm::uvec3& t : mesh.triangles) {
         if (mesh.vertex_part[t.x] != *skin || mesh.vertex_part[t.y] != *skin ||
@@ -819,10 +813,10 @@ float lidClearance(const Shape& shape, const char* eye_part) {
             continue;
         const glm::vec3 a = shape.positions[t.x], b = shape.positions[t.y],
                         c = shape.positions[t.z];
-        if (glm::distance(a, centre) > radius + 2.5f) continue;
+        if (glm::distance(a, eye.centre) > radius + 2.5f) continue;
         for (const glm::vec3& p :
              {a, b, c, 0.5f * (a + b), 0.5f * (b + c), 0.5f * (c + a), (a + b + c) / 3.0f})
-            clearance = std::min(clearance, glm::distance(p, centre) - radius);
+            clearance = std::min(clearance, glm::distance(p, eye.centre) - radius);
     }
     return clearance;
 }
@@ -831,6 +825,9 @@ float lidClearance(const Shape& shape, const char* eye_part) {
 
 TEST_CASE("no lid goes into an eyeball, shut, wide or squinting, with the eyes turned any way") {
     const auto& rules = shippedRules();
+    // The engine's eyes, in the rig's eye_motion order: each ball's centre and vertices.
+    const auto& eyes = shipped().model.influence.headMotion().eyes;
+    REQUIRE(eyes.size() == 2);
     std::vector<std::string> shapes;
     for (int au = 1; au <= 64; ++au) {
         if (au >= 51 && au <= 58) continue;  // the head turns rigidly, eyes and lids with it
@@ -842,10 +839,10 @@ TEST_CASE("no lid goes into an eyeball, shut, wide or squinting, with the eyes t
     for (const auto& name : shippedExpressions().names()) shapes.push_back(name);
     for (const std::string& text : shapes) {
         const Shape shape = shapeOf(shippedExpressions().resolve(text), &rules);
-        for (const char* eye : {"eye_left", "eye_right"}) {
-            const float clearance = lidClearance(shape, eye);
-            INFO(text << ", " << std::string(eye) << ": the skin stays " << 10.0f * clearance
-                      << " mm outside the ball");
+        for (std::size_t e = 0; e < eyes.size(); ++e) {
+            const float clearance = lidClearance(shape, eyes[e]);
+            INFO(text << ", " << shipped().model.rig.eyeMotion().eyes[e].part << ": the skin stays "
+                      << 10.0f * clearance << " mm outside the ball");
             CHECK(clearance > 0.0f);
         }
     }

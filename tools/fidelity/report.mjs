@@ -115,11 +115,12 @@ function writeStimuli(options) {
   const header = '# Written by tools/fidelity/report.mjs for make fidelity.\n';
   const expressions = basicExpressions(dataDir).map((e) => `${e.name} = ${e.name}`);
   fs.writeFileSync(path.join(outDir, 'expressions.txt'), header + expressions.join('\n') + '\n');
-  const aus = calibratedAus(dataDir).map((au) => `AU${au.code} = ${au.code}`);
-  if (aus.length === 0) fail(`${path.join(dataDir, 'au_library.json')} calibrates no single AU`);
+  const calibrated = calibratedAus(dataDir);
+  if (calibrated.length === 0) fail(`${path.join(dataDir, 'au_library.json')} calibrates no single AU`);
+  const aus = calibrated.map((au) => `AU${au.code} = ${au.code}`);
   fs.writeFileSync(path.join(outDir, 'single_aus.txt'), header + aus.join('\n') + '\n');
   // The same AUs at the intensities below E, for how the detector's score follows an AU's size.
-  const series = calibratedAus(dataDir).flatMap((au) => lowerIntensities.map((i) => `AU${au.code}${i} = ${au.code}${i}`));
+  const series = calibrated.flatMap((au) => lowerIntensities.map((i) => `AU${au.code}${i} = ${au.code}${i}`));
   fs.writeFileSync(path.join(outDir, 'single_au_series.txt'), header + series.join('\n') + '\n');
   // CODE CAMERA_YAW CAMERA_PITCH ROLL for run.sh: the neutral head seen as each head AU at E
   // shows it, and the rolls the photograph baseline is read at.
